@@ -1,0 +1,27 @@
+# PPO as in DeepMimic (Peng et al. 2018, sec. 6 and appendix), with Adam instead of the paper's SGD.
+name: ppo
+gamma: 0.95  # paper
+lmbda: 0.95  # paper, for TD(lambda) / GAE
+estimator: gae  # gae | td_lambda (same value targets; GAE also gives the advantages directly)
+clip_epsilon: 0.2  # paper
+entropy_coeff: 0.0  # the paper uses a fixed exploration std, so no entropy bonus
+critic_coeff: 1.0
+loss_critic_type: l2
+normalize_advantage: true  # per minibatch
+# The paper trains the policy with SGD + momentum 0.9 at 5e-5 and the value function at 1e-2. With Adam
+# (scale-free steps) the usual equivalents are ~1e-4 for the policy and ~1e-3 for the value function.
+actor_lr: 1.0e-4
+critic_lr: 1.0e-3
+adam_eps: 1.0e-5
+num_epochs: 5
+num_minibatches: 4  # minibatch = num_envs * steps_per_env / num_minibatches
+max_grad_norm: 1.0  # separately for actor and critic
+desired_kl: null  # e.g. 0.01: halve / grow the actor lr when the approx KL leaves [kl/2, 2 kl]
+actor_hidden: [1024, 512]  # paper
+critic_hidden: [1024, 512]  # paper
+action_std: 0.05  # std of the Gaussian policy, in normalised action units ([-1, 1])
+learn_std: false  # paper: fixed std
+actor_out_init: 0.01  # last actor layer weights ~ U(-0.01, 0.01): initial actions near 0
+obs_norm_clip: 5.0  # clamp normalised observations at +-5 std
+obs_norm_min_std: 0.01
+obs_norm_freeze_samples: null  # stop updating the normaliser after this many samples (null: never)

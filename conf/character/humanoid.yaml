@@ -1,0 +1,69 @@
+# DeepMimic's humanoid3d (pybullet port scale), see assets/characters/humanoid.xml and
+# scripts/make_humanoid_mjcf.py. Numbers: /work/shared/notes/deepmimic_data.md section 2 and 3.
+name: humanoid
+mjcf: assets/characters/humanoid.xml  # relative to the project root
+clip_layout: humanoid3d  # DeepMimic 44-column clips (mimic.envs.character.CLIP_LAYOUTS)
+
+# clip joint -> MJCF joint
+clip_joints:
+  chest: chest
+  neck: neck
+  right_hip: right_hip
+  right_knee: right_knee
+  right_ankle: right_ankle
+  right_shoulder: right_shoulder
+  right_elbow: right_elbow
+  left_hip: left_hip
+  left_knee: left_knee
+  left_ankle: left_ankle
+  left_shoulder: left_shoulder
+  left_elbow: left_elbow
+
+# Every actuated MJCF joint. kp [N m/rad], kd [N m s/rad] and torque_limit [N m, per component] as in
+# humanoid3d_ctrl.txt. `limits` [rad] are DeepMimic's joint limits, which only set the action scaling
+# (theta scale 0.5 / (hi - lo), bounds mid +- 2 (hi - lo)); they are chosen so that the port's action
+# scales and bounds come out exactly, e.g. hip bounds [-7.78, 8.78] are centred at +0.5, hence
+# [-1.57, 2.57], and the left shoulder's [-8.46, 10.1] give [-1.5, 3.14] (the port's shoulders differ).
+joints:
+  chest:          {kp: 1000, kd: 100, torque_limit: 200, limits: [-1.2, 1.2]}
+  neck:           {kp: 100,  kd: 10,  torque_limit: 50,  limits: [-1.0, 1.0]}
+  right_shoulder: {kp: 400,  kd: 40,  torque_limit: 100, limits: [-3.14, 3.14]}
+  right_elbow:    {kp: 300,  kd: 30,  torque_limit: 60,  limits: [0.0, 3.14]}
+  left_shoulder:  {kp: 400,  kd: 40,  torque_limit: 100, limits: [-1.5, 3.14]}
+  left_elbow:     {kp: 300,  kd: 30,  torque_limit: 60,  limits: [0.0, 3.14]}
+  right_hip:      {kp: 500,  kd: 50,  torque_limit: 200, limits: [-1.57, 2.57]}
+  right_knee:     {kp: 500,  kd: 50,  torque_limit: 150, limits: [-3.14, 0.0]}
+  right_ankle:    {kp: 400,  kd: 40,  torque_limit: 90,  limits: [-1.57, 1.57]}
+  left_hip:       {kp: 500,  kd: 50,  torque_limit: 200, limits: [-1.57, 2.57]}
+  left_knee:      {kp: 500,  kd: 50,  torque_limit: 150, limits: [-3.14, 0.0]}
+  left_ankle:     {kp: 400,  kd: 40,  torque_limit: 90,  limits: [-1.57, 1.57]}
+
+end_effectors: [right_ankle, left_ankle, right_wrist, left_wrist]
+
+# Ground contact of any of these ends an episode (early termination): everything but the feet.
+fall_contact_bodies: [root, chest, neck, right_shoulder, right_elbow, right_wrist, left_shoulder, left_elbow,
+                      left_wrist, right_hip, right_knee, left_hip, left_knee]
+
+# skill -> clip: a clip name (looked up as assets/motions/<name>.txt, then pybullet_data's
+# data/motions/<clip_layout>_<name>.txt and data/motions/<name>.txt) or a path to a clip file.
+skills:
+  backflip: backflip
+  cartwheel: cartwheel
+  crawl: crawl
+  dance_a: dance_a
+  dance_b: dance_b
+  getup_facedown: getup_facedown
+  getup_faceup: getup_faceup
+  jump: jump
+  kick: kick
+  punch: punch
+  roll: roll
+  run: run
+  spin: spin
+  spinkick: spinkick
+  walk: walk
+  walk_forward: walker/0walk_forward
+  turn_left0: walker/turn_left0
+  turn_left1: walker/turn_left1
+  turn_right0: walker/turn_right0
+  turn_right1: walker/turn_right1

@@ -1,0 +1,43 @@
+# mimic entry config. Schema (types, every allowed key): mimic/config.py, registered as `base_config`.
+# `_self_` comes right after the schema so that the groups below (e.g. a task yaml with `# @package _global_`
+# that sets env.time_limit_s) override the values of this file, not the other way round.
+defaults:
+  - base_config
+  - _self_
+  - character: humanoid
+  - skill: walk
+  - task: none
+  - reward: paper
+  - algo: ppo
+
+seed: 0
+resume: null  # a run directory or a checkpoint file to continue from
+run_dir: null  # null: Hydra's output directory (or, when resuming, the resumed run's directory)
+
+env:
+  num_envs: 32  # CPU default; GPU runs use thousands
+  device: cpu
+  rsi: true  # reference state initialisation
+  et: true  # early termination
+  policy_hz: 30  # paper: 30 Hz control
+  substeps: 8  # physics substeps per policy step (240 Hz physics)
+  time_limit_s: 20.0  # paper: episodes up to 20 s
+  eval_horizon_s: 10.0  # evaluation episode length for looping clips
+  layout: auto
+  shard_size: 32
+  num_workers: 1
+
+train:
+  steps_per_env: 64  # T; one iteration = num_envs * T samples (2048 on the CPU default)
+  max_iterations: null
+  max_samples: null
+  max_wall_seconds: null
+  eval_every: 10
+  eval_episodes: 8
+  checkpoint_every: 50
+  keep_checkpoints: 3
+  log_every: 10
+
+hydra:
+  job:
+    chdir: false  # stay in the launch directory; the run directory comes from HydraConfig

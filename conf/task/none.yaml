@@ -1,0 +1,2 @@
+# Pure imitation: no task goal, no task reward.
+name: none

@@ -1,0 +1,73 @@
+"""Deterministic evaluation: normalised return (NR) of episodes started at the clip start.
+
+NR of one episode = undiscounted return until its first ``done`` / (eval_horizon_steps * max_step_reward), so an
+early fall scores low. Each of the E evaluation envs plays one episode; steps after an env's first ``done`` are
+ignored (the env auto-resets and keeps stepping until all are done or the horizon is reached).
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.envs import EnvBase
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+# Keys of a step's "next" entry that are not per-step info to average.
+_STANDARD_KEYS = {"observation", "reward", "done", "terminated", "truncated", "step_count"}
+
+
+def _info_keys(td: TensorDictBase, num_envs: int) -> list[str]:
+    keys = []
+    for key in td.keys():
+        if key in _STANDARD_KEYS or not isinstance(key, str):
+            continue
+        value = td.get(key)
+        if isinstance(value, torch.Tensor) and value.is_floating_point() and value.numel() == num_envs:
+            keys.append(key)
+    return keys
+
+
+@torch.no_grad()
+def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: float | None = None) -> dict:
+    """Run one deterministic episode per env (Gaussian mean actions) and average over envs.
+
+    Returns ``nr`` (mean normalised return), ``episode_length`` (mean steps until the first done, ``horizon`` if
+    none), ``return`` (mean undiscounted return), ``terminated_fraction`` (episodes that ended terminated), and
+    ``<key>`` for every scalar float the env writes per step besides the standard keys (averaged over each
+    episode's steps, then over episodes).
+    """
+    horizon = int(env.eval_horizon_steps if horizon is None else horizon)
+    max_step_reward = float(env.max_step_reward if max_step_reward is None else max_step_reward)
+    n = int(env.batch_size.numel())
+    device = env.device
+    alive = torch.ones(n, dtype=torch.bool, device=device)
+    total = torch.zeros(n, device=device)
+    length = torch.zeros(n, device=device)
+    terminated = torch.zeros(n, dtype=torch.bool, device=device)
+    info_sums: dict[str, torch.Tensor] = {}
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        td = env.reset()
+        for _ in range(horizon):
+            td = policy(td)
+            td, next_td = env.step_and_maybe_reset(td)
+            step = td["next"]
+            weight = alive.float()
+            total += step["reward"].reshape(n) * weight
+            length += weight
+            for key in _info_keys(step, n):
+                info_sums[key] = info_sums.get(key, torch.zeros(n, device=device)) + step[key].reshape(n) * weight
+            done = step["done"].reshape(n)
+            terminated |= alive & step["terminated"].reshape(n)
+            alive &= ~done
+            if not bool(alive.any()):
+                break
+            td = next_td
+    metrics = {
+        "nr": float((total / (horizon * max_step_reward)).mean()),
+        "return": float(total.mean()),
+        "episode_length": float(length.mean()),
+        "terminated_fraction": float(terminated.float().mean()),
+    }
+    for key, value in info_sums.items():
+        metrics[key] = float((value / length.clamp_min(1)).mean())
+    return metrics

@@ -1,0 +1,150 @@
+"""PPO update: ClipPPOLoss, GAE / TD(lambda) on [N, T] batches, minibatch epochs, per-iteration metrics."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.objectives import ClipPPOLoss, ValueEstimators
+
+from mimic.algos.networks import action_std
+from mimic.config import Estimator
+
+_ESTIMATORS = {Estimator.gae: ValueEstimators.GAE, Estimator.td_lambda: ValueEstimators.TDLambda}
+
+
+def _as_estimator(value) -> Estimator:
+    return value if isinstance(value, Estimator) else Estimator[str(value)]
+
+
+def make_loss(actor, critic, algo_cfg) -> ClipPPOLoss:
+    """ClipPPOLoss with the estimator named by ``algo.estimator`` (γ, λ from the config)."""
+    loss = ClipPPOLoss(
+        actor,
+        critic,
+        clip_epsilon=algo_cfg.clip_epsilon,
+        entropy_bonus=algo_cfg.entropy_coeff > 0,
+        entropy_coeff=algo_cfg.entropy_coeff,
+        critic_coeff=algo_cfg.critic_coeff,
+        loss_critic_type=algo_cfg.loss_critic_type,
+        normalize_advantage=algo_cfg.normalize_advantage,
+    )
+    # deactivate_vmap: two plain critic calls measured faster than the vmapped one (notes/torchrl.md).
+    loss.make_value_estimator(
+        _ESTIMATORS[_as_estimator(algo_cfg.estimator)],
+        gamma=algo_cfg.gamma,
+        lmbda=algo_cfg.lmbda,
+        deactivate_vmap=True,
+    )
+    return loss
+
+
+def make_optimizer(actor, critic, algo_cfg) -> torch.optim.Adam:
+    """Adam with one parameter group per network (separate learning rates, as in the paper)."""
+    return torch.optim.Adam(
+        [
+            {"params": list(actor.parameters()), "lr": algo_cfg.actor_lr, "name": "actor"},
+            {"params": list(critic.parameters()), "lr": algo_cfg.critic_lr, "name": "critic"},
+        ],
+        eps=algo_cfg.adam_eps,
+    )
+
+
+def explained_variance(target: torch.Tensor, prediction: torch.Tensor) -> torch.Tensor:
+    """1 - Var[target - prediction] / Var[target] over all elements."""
+    var = target.var(correction=0)
+    return 1.0 - (target - prediction).var(correction=0) / var.clamp_min(torch.finfo(var.dtype).eps)
+
+
+@torch.no_grad()
+def refresh_log_prob(actor, loss: ClipPPOLoss, data: TensorDictBase) -> None:
+    """Recompute the behaviour log-probabilities after a normaliser update, so the ratio is 1 at the start of the
+    update (π_old is the policy under the current statistics)."""
+    dist = actor.get_dist(data)
+    data.set(loss.tensor_keys.sample_log_prob, dist.log_prob(data["action"]))
+
+
+@torch.no_grad()
+def compute_advantages(loss: ClipPPOLoss, data: TensorDictBase) -> TensorDictBase:
+    """Advantages and value targets on an [N, T] batch (time is the dimension named "time", else the last)."""
+    return loss.value_estimator(data)
+
+
+@dataclass
+class AdaptiveKL:
+    """rsl_rl-style actor learning-rate schedule: shrink the lr when the KL overshoots, grow it when it is small."""
+
+    desired_kl: float
+    factor: float = 1.5
+    min_lr: float = 1e-6
+    max_lr: float = 1e-2
+
+    def step(self, group: dict, kl: float) -> None:
+        if kl > 2.0 * self.desired_kl:
+            group["lr"] = max(self.min_lr, group["lr"] / self.factor)
+        elif kl < 0.5 * self.desired_kl:
+            group["lr"] = min(self.max_lr, group["lr"] * self.factor)
+
+
+class PPOUpdater:
+    """Runs the minibatch epochs of one PPO iteration and returns averaged metrics."""
+
+    def __init__(self, actor, critic, loss: ClipPPOLoss, optimizer, algo_cfg):
+        self.actor, self.critic, self.loss, self.optimizer = actor, critic, loss, optimizer
+        self.num_epochs = int(algo_cfg.num_epochs)
+        self.num_minibatches = int(algo_cfg.num_minibatches)
+        self.max_grad_norm = algo_cfg.max_grad_norm
+        self.kl_schedule = AdaptiveKL(algo_cfg.desired_kl) if algo_cfg.desired_kl else None
+        self._actor_params = [p for p in actor.parameters() if p.requires_grad]
+        self._critic_params = [p for p in critic.parameters() if p.requires_grad]
+
+    def update(self, data: TensorDictBase) -> dict[str, float]:
+        """``data``: [N, T] batch with advantage / value_target already computed."""
+        flat = data.reshape(-1)
+        n = flat.shape[0]
+        mb = max(1, n // self.num_minibatches)
+        sums: dict[str, torch.Tensor] = {}
+        count = 0
+        for _ in range(self.num_epochs):
+            perm = torch.randperm(n, device=flat.device)
+            epoch_kl = []
+            for start in range(0, n - mb + 1, mb):
+                batch = flat[perm[start : start + mb]]
+                out = self.loss(batch)
+                total = out["loss_objective"] + out["loss_critic"]
+                if "loss_entropy" in out.keys():
+                    total = total + out["loss_entropy"]
+                self.optimizer.zero_grad(set_to_none=True)
+                total.backward()
+                grad_norms = self._clip_grads()
+                self.optimizer.step()
+                step_metrics = {
+                    "loss_policy": out["loss_objective"].detach(),
+                    "loss_critic": out["loss_critic"].detach(),
+                    "kl_approx": out["kl_approx"].detach(),
+                    "clip_fraction": out["clip_fraction"].detach(),
+                    **grad_norms,
+                }
+                if "entropy" in out.keys():
+                    step_metrics["entropy"] = out["entropy"].detach()
+                for key, value in step_metrics.items():
+                    sums[key] = sums.get(key, 0.0) + value
+                count += 1
+                epoch_kl.append(step_metrics["kl_approx"])
+            if self.kl_schedule is not None:
+                self.kl_schedule.step(self.optimizer.param_groups[0], float(torch.stack(epoch_kl).mean()))
+        metrics = {key: float(value) / count for key, value in sums.items()}
+        # Of the critic before this update (the values the estimator used): how well it predicted these returns.
+        metrics["explained_variance"] = float(explained_variance(flat["value_target"], flat["state_value"]))
+        metrics["action_std"] = float(action_std(self.actor).mean())
+        metrics["actor_lr"] = float(self.optimizer.param_groups[0]["lr"])
+        return metrics
+
+    def _clip_grads(self) -> dict[str, torch.Tensor]:
+        if self.max_grad_norm is None:
+            return {}
+        return {
+            "grad_norm_actor": torch.nn.utils.clip_grad_norm_(self._actor_params, self.max_grad_norm).detach(),
+            "grad_norm_critic": torch.nn.utils.clip_grad_norm_(self._critic_params, self.max_grad_norm).detach(),
+        }

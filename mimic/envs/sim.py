@@ -1,0 +1,390 @@
+"""N simulated characters on Newton: the only module of mimic that imports newton / warp / mujoco.
+
+Two layouts of the same MuJoCo physics (built through Newton's ``SolverMuJoCo`` from one MJCF):
+
+* ``"one_world"`` (CPU): MuJoCo C. The characters are articulations of *one* MuJoCo world, spaced
+  ``env_spacing`` apart on a grid, and the batch is cut into shards of at most ``shard_size`` characters, one
+  Newton model + solver each, because solver start-up grows faster than linearly with the world's size.
+  Newton builds the MuJoCo model and converts coordinates, but a policy step runs MuJoCo directly:
+  targets -> ``ctrl`` once (Newton's own conversion), ``mujoco.mj_step(nstep=substeps)``, then MuJoCo ->
+  Newton state once. Stepping through ``SolverMuJoCo.step`` instead costs ~1 ms of Python per *substep* and
+  shard. The PD actuators, torque limits and contacts are those Newton compiled, so the physics is the same.
+  ``mj_step`` releases the GIL, so ``threads > 1`` steps shards concurrently.
+* ``"worlds"`` (GPU; also runs, slowly, on CPU): MuJoCo-Warp over ``replicate``d separate worlds, the substep
+  loop captured once in a CUDA graph. Partial resets write into the captured arrays in place.
+
+Conventions at this boundary (checked in tests/test_sim.py): quaternions xyzw; free-joint ``joint_qd`` and
+``body_qd`` are ``[v_com_world, w_world]``; ball ``joint_qd`` is the angular velocity in the parent joint frame;
+a ball PD target is the child-frame-in-parent-frame quaternion, a hinge target its angle.
+"""
+
+from __future__ import annotations
+
+import math
+from concurrent.futures import ThreadPoolExecutor
+from types import SimpleNamespace
+
+import mujoco
+import numpy as np
+import torch
+import warp as wp
+
+import newton
+from mimic.motion.rotations import quat_rotate
+from mimic.motion.state import CharacterState
+
+wp.config.quiet = True
+
+__all__ = ["Simulator"]
+
+ROOT_COORDS = 7  # free joint: position + xyzw quaternion
+ROOT_DOFS = 6
+# MuJoCo resets the *whole* MjData when any coordinate goes bad; these warnings say it happened.
+_MJ_RESET_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
+
+
+def _character_builder(mjcf_path: str, kp, kd, torque_limit, friction: float) -> newton.ModelBuilder:
+    """One character from its MJCF (floor dropped: the scene adds its own) with PD position drives."""
+    builder = newton.ModelBuilder()
+    newton.solvers.SolverMuJoCo.register_custom_attributes(builder)
+    builder.add_mjcf(mjcf_path, ignore_names=["floor"], parse_sites=False)
+    if builder.joint_type[0] != newton.JointType.FREE:
+        raise ValueError(f"{mjcf_path}: the first joint must be the free root joint")
+    n_act = builder.joint_dof_count - ROOT_DOFS
+    gains = [torch.as_tensor(g, dtype=torch.float64).flatten().tolist() for g in (kp, kd, torque_limit)]
+    for name, g in zip(("kp", "kd", "torque_limit"), gains):
+        if len(g) != n_act:
+            raise ValueError(f"{name} has {len(g)} entries, the character has {n_act} actuated DoFs")
+    for i, (p, d, limit) in enumerate(zip(*gains)):
+        dof = ROOT_DOFS + i
+        builder.joint_target_ke[dof] = p
+        builder.joint_target_kd[dof] = d
+        builder.joint_target_mode[dof] = int(newton.JointTargetMode.POSITION)
+        builder.joint_effort_limit[dof] = limit
+    # Pose the root at its origin: env origins and resets place it.
+    builder.joint_q[:3] = [0.0, 0.0, builder.joint_q[2]]
+    for s in range(builder.shape_count):
+        builder.shape_material_mu[s] = friction
+    return builder
+
+
+def _scene(character: newton.ModelBuilder, copies: int, separate_worlds: bool, origins: np.ndarray,
+           friction: float, device: str) -> newton.Model:
+    scene = newton.ModelBuilder()
+    newton.solvers.SolverMuJoCo.register_custom_attributes(scene)
+    scene.add_ground_plane(cfg=newton.ModelBuilder.ShapeConfig(mu=friction))
+    xforms = [wp.transform(tuple(float(x) for x in o), wp.quat_identity()) for o in origins]
+    scene.replicate(character, copies, separate_worlds=separate_worlds, xforms=xforms)
+    return scene.finalize(device=device)
+
+
+def _grid(count: int, spacing: float) -> np.ndarray:
+    """[count, 3] origins on a square grid centred on the world origin (keeps float32 coordinates small)."""
+    side = max(1, math.ceil(math.sqrt(count)))
+    idx = np.arange(count)
+    xy = np.stack([idx % side, idx // side], axis=1).astype(np.float64) - 0.5 * (side - 1)
+    return np.concatenate([xy * spacing, np.zeros((count, 1))], axis=1)
+
+
+def _local_body_of_mj_body(solver, bodies_per_char: int) -> tuple[np.ndarray, np.ndarray]:
+    """For each MuJoCo body of world 0: (character index within the world, local body index), -1 for the world."""
+    newton_body = solver.mjc_body_to_newton.numpy()[0]
+    char = np.where(newton_body >= 0, newton_body // bodies_per_char, -1)
+    local = np.where(newton_body >= 0, newton_body % bodies_per_char, -1)
+    return char, local
+
+
+class _OneWorldShard:
+    """Up to ``shard_size`` characters in one MuJoCo C world, built through Newton."""
+
+    def __init__(self, character, count, spacing, friction, coords, dofs, bodies):
+        self.count, self.coords, self.dofs, self.bodies = count, coords, dofs, bodies
+        self.origins = _grid(count, spacing)
+        self.model = _scene(character, count, False, self.origins, friction, "cpu")
+        self.solver = newton.solvers.SolverMuJoCo(self.model, use_mujoco_cpu=True, separate_worlds=False)
+        self.mj_model, self.mj_data = self.solver.mj_model, self.solver.mj_data
+        self.state, self.control = self.model.state(), self.model.control()
+        newton.eval_fk(self.model, self.model.joint_q, self.model.joint_qd, self.state)
+        # Zero-copy torch views of the Newton arrays (CPU: same memory).
+        self.joint_q = wp.to_torch(self.state.joint_q).view(count, coords)
+        self.joint_qd = wp.to_torch(self.state.joint_qd).view(count, dofs)
+        self.body_q = wp.to_torch(self.state.body_q).view(count, bodies, 7)
+        self.body_qd = wp.to_torch(self.state.body_qd).view(count, bodies, 6)
+        self.target_q = wp.to_torch(self.control.joint_target_q).view(count, coords)
+        self.origins_t = torch.as_tensor(self.origins, dtype=torch.float32)
+        # MuJoCo qpos/qvel addresses of each character (Newton keeps its joint order, so they are contiguous).
+        q_start, qd_start = self.solver.mj_q_start.numpy(), self.solver.mj_qd_start.numpy()
+        joints = self.model.joint_count // count
+        self.qpos_rows = np.stack([np.arange(q_start[c * joints], q_start[c * joints] + coords) for c in range(count)])
+        self.qvel_rows = np.stack([np.arange(qd_start[c * joints], qd_start[c * joints] + dofs) for c in range(count)])
+        assert self.qpos_rows[-1, -1] == self.mj_model.nq - 1 and self.qvel_rows[-1, -1] == self.mj_model.nv - 1
+        char, local = _local_body_of_mj_body(self.solver, bodies)
+        self.geom_char = char[self.mj_model.geom_bodyid]
+        self.geom_body = local[self.mj_model.geom_bodyid]
+        self.contact = torch.zeros(count, bodies, dtype=torch.bool)
+        self.targets_dirty = True
+        self._warnings = self._reset_warning_count()
+
+    def _reset_warning_count(self) -> int:
+        return sum(int(self.mj_data.warning[w].number) for w in _MJ_RESET_WARNINGS)
+
+    def set_targets(self, targets: torch.Tensor) -> None:
+        self.target_q[:, ROOT_COORDS:] = targets
+        self.targets_dirty = True
+
+    def physics(self, substeps: int, dt: float) -> None:
+        """The GIL-free part: MuJoCo's substeps (targets are constant over a policy step)."""
+        self.mj_model.opt.timestep = dt
+        mujoco.mj_step(self.mj_model, self.mj_data, nstep=substeps)
+
+    def step(self, substeps: int, dt: float) -> None:
+        if self.targets_dirty:
+            self.solver._apply_mjc_control(self.model, self.state, self.control, self.mj_data)
+            self.targets_dirty = False
+        self.physics(substeps, dt)
+        self.pull()
+
+    def pull(self) -> None:
+        self.solver._update_newton_state(self.model, self.state, self.mj_data, state_prev=self.state)
+        warnings = self._reset_warning_count()
+        if warnings != self._warnings:
+            # MuJoCo replaced every character of this world by the model's initial pose: none of these
+            # episodes continues, so report them as broken for the env to reset.
+            self._warnings = warnings
+            for t in (self.joint_q, self.joint_qd, self.body_q, self.body_qd):
+                t.fill_(float("nan"))
+        self._read_contacts()
+
+    def _read_contacts(self) -> None:
+        # d.contact holds the contacts MuJoCo used for the last substep.
+        self.contact.zero_()
+        n = self.mj_data.ncon
+        if n == 0:
+            return
+        geom = self.mj_data.contact.geom[:n]
+        body0, body1 = self.geom_body[geom[:, 0]], self.geom_body[geom[:, 1]]
+        # Exactly one side on the world body = a ground contact (characters never touch each other).
+        on_ground = (body0 < 0) ^ (body1 < 0)
+        g = np.where(body0 < 0, geom[:, 1], geom[:, 0])[on_ground]
+        self.contact[torch.from_numpy(self.geom_char[g]), torch.from_numpy(self.geom_body[g])] = True
+
+    def reset(self, local: torch.Tensor, joint_q: torch.Tensor, joint_qd: torch.Tensor) -> None:
+        q = joint_q.to(torch.float32).clone()
+        q[:, :3] += self.origins_t[local]
+        self.joint_q[local] = q
+        self.joint_qd[local] = joint_qd.to(torch.float32)
+        # Newton's converter fills a scratch copy of qpos/qvel; only the reset characters' rows go to MuJoCo, so
+        # the others keep their double-precision state bit for bit.
+        scratch = SimpleNamespace(qpos=np.empty(self.mj_model.nq), qvel=np.empty(self.mj_model.nv))
+        self.solver._update_mjc_data(scratch, self.model, self.state)
+        rows_q, rows_v = self.qpos_rows[local.numpy()].ravel(), self.qvel_rows[local.numpy()].ravel()
+        self.mj_data.qpos[rows_q] = scratch.qpos[rows_q]
+        self.mj_data.qvel[rows_v] = scratch.qvel[rows_v]
+        # Warm-start and accelerations are per DoF: clearing them only for these characters is exact.
+        self.mj_data.qacc_warmstart[rows_v] = 0.0
+        self.mj_data.qacc[rows_v] = 0.0
+        mask = torch.zeros(self.count, dtype=torch.bool)
+        mask[local] = True
+        newton.eval_fk(self.model, self.state.joint_q, self.state.joint_qd, self.state, mask=wp.from_torch(mask))
+        self.contact[local] = False
+
+
+@wp.kernel
+def _ground_contact_kernel(
+    nacon: wp.array(dtype=int),
+    geom: wp.array(dtype=wp.vec2i),
+    worldid: wp.array(dtype=int),
+    geom_body: wp.array(dtype=int),
+    flags: wp.array2d(dtype=wp.bool),
+):
+    c = wp.tid()
+    if c >= nacon[0]:
+        return
+    g = geom[c]
+    b0 = geom_body[g[0]]
+    b1 = geom_body[g[1]]
+    if b0 < 0 and b1 >= 0:
+        flags[worldid[c], b1] = True
+    elif b1 < 0 and b0 >= 0:
+        flags[worldid[c], b0] = True
+
+
+class _Worlds:
+    """N separate MuJoCo-Warp worlds, one character each, substeps captured in a CUDA graph on cuda."""
+
+    def __init__(self, character, count, friction, coords, dofs, bodies, device, substeps, dt, graph,
+                 njmax, nconmax):
+        self.count, self.coords, self.dofs, self.bodies = count, coords, dofs, bodies
+        self.substeps, self.dt = substeps, dt
+        self.model = _scene(character, count, True, np.zeros((count, 3)), friction, device)
+        self.solver = newton.solvers.SolverMuJoCo(self.model, njmax=njmax, nconmax=nconmax)
+        self.states = (self.model.state(), self.model.state())
+        self.control = self.model.control()
+        s0 = self.states[0]
+        newton.eval_fk(self.model, self.model.joint_q, self.model.joint_qd, s0)
+        self.joint_q = wp.to_torch(s0.joint_q).view(count, coords)
+        self.joint_qd = wp.to_torch(s0.joint_qd).view(count, dofs)
+        self.body_q = wp.to_torch(s0.body_q).view(count, bodies, 7)
+        self.body_qd = wp.to_torch(s0.body_qd).view(count, bodies, 6)
+        self.target_q = wp.to_torch(self.control.joint_target_q).view(count, coords)
+        self.contact_wp = wp.zeros((count, bodies), dtype=wp.bool, device=device)
+        self.contact = wp.to_torch(self.contact_wp)
+        _, local = _local_body_of_mj_body(self.solver, bodies)
+        self.geom_body = wp.array(local[self.solver.mj_model.geom_bodyid], dtype=int, device=device)
+        self.world_mask = torch.zeros(count + 1, dtype=torch.bool, device=self.joint_q.device)
+        self.graph = None
+        if graph and self.model.device.is_cuda:
+            # One eager pass loads every kernel; then restore the initial state and capture.
+            q0, qd0 = self.joint_q.clone(), self.joint_qd.clone()
+            self._simulate()
+            self.reset(torch.arange(count, device=self.joint_q.device), q0, qd0)
+            with wp.ScopedCapture(device=self.model.device) as capture:
+                self._simulate()
+            self.graph = capture.graph
+
+    def _simulate(self) -> None:
+        s = self.states
+        for k in range(self.substeps):
+            self.solver.step(s[k % 2], s[(k + 1) % 2], self.control, None, self.dt)
+        if self.substeps % 2:  # keep the result in states[0], whose arrays the torch views and the graph hold
+            for name in ("joint_q", "joint_qd", "body_q", "body_qd"):
+                wp.copy(getattr(s[0], name), getattr(s[1], name))
+        self.contact_wp.zero_()
+        data = self.solver.mjw_data
+        wp.launch(_ground_contact_kernel, dim=data.naconmax,
+                  inputs=[data.nacon, data.contact.geom, data.contact.worldid, self.geom_body],
+                  outputs=[self.contact_wp], device=self.model.device)
+
+    def set_targets(self, targets: torch.Tensor) -> None:
+        self.target_q[:, ROOT_COORDS:] = targets
+
+    def step(self) -> None:
+        if self.graph is not None:
+            wp.capture_launch(self.graph)
+        else:
+            self._simulate()
+
+    def reset(self, env_ids: torch.Tensor, joint_q: torch.Tensor, joint_qd: torch.Tensor) -> None:
+        s0 = self.states[0]
+        self.joint_q[env_ids] = joint_q.to(self.joint_q)
+        self.joint_qd[env_ids] = joint_qd.to(self.joint_qd)
+        self.world_mask.zero_()
+        self.world_mask[env_ids] = True
+        mask = wp.from_torch(self.world_mask)
+        newton.eval_fk(self.model, s0.joint_q, s0.joint_qd, s0, mask=mask[: self.count])
+        # Clears MuJoCo-Warp's warm-start, ctrl and applied forces of those worlds only; the next substep copies
+        # joint_q/joint_qd into qpos/qvel.
+        self.solver.reset(s0, world_mask=mask, flags=newton.StateFlags.NONE)
+        self.contact[env_ids] = False
+
+
+class Simulator:
+    """N copies of one MJCF character under PD control, stepped in lock-step, state in and out as torch.
+
+    Tensors returned by :meth:`get_state` and :meth:`ground_contacts` may be views of simulator memory: they
+    hold until the next :meth:`step` or :meth:`reset_envs`; ``clone()`` them to keep them longer.
+    """
+
+    def __init__(self, mjcf_path: str, num_envs: int, *, device: str = "cpu", sim_dt: float = 1 / 240,
+                 substeps: int = 8, kp, kd, torque_limit, layout: str = "auto", shard_size: int = 32,
+                 env_spacing: float = 3.0, contact_bodies: list[int] | None = None, friction: float = 0.9,
+                 graph: bool = True, threads: int = 1, njmax: int = 200, nconmax: int = 100):
+        self.device = torch.device(device)
+        if layout == "auto":
+            layout = "worlds" if self.device.type == "cuda" else "one_world"
+        if layout not in ("one_world", "worlds"):
+            raise ValueError(f"layout must be 'auto', 'one_world' or 'worlds', got {layout!r}")
+        if layout == "one_world" and self.device.type != "cpu":
+            raise ValueError("layout 'one_world' runs MuJoCo C and needs device='cpu'")
+        self.layout, self.num_envs, self.sim_dt, self.substeps = layout, num_envs, sim_dt, substeps
+        character = _character_builder(mjcf_path, kp, kd, torque_limit, friction)
+        self.num_bodies = character.body_count
+        self.num_coords = character.joint_coord_count
+        self.num_dofs = character.joint_dof_count
+        self.body_names = [label.rsplit("/", 1)[-1] for label in character.body_label]
+        self.body_masses = torch.tensor(character.body_mass, dtype=torch.float32, device=self.device)
+        self.body_com = torch.tensor(np.array(character.body_com), dtype=torch.float32, device=self.device)
+        self._total_mass = self.body_masses.sum()
+        self._contact_mask = None
+        if contact_bodies is not None:
+            self._contact_mask = torch.zeros(self.num_bodies, dtype=torch.bool, device=self.device)
+            self._contact_mask[list(contact_bodies)] = True
+        dims = (self.num_coords, self.num_dofs, self.num_bodies)
+        if layout == "one_world":
+            sizes = [min(shard_size, num_envs - start) for start in range(0, num_envs, shard_size)]
+            self._shards = [_OneWorldShard(character, n, env_spacing, friction, *dims) for n in sizes]
+            self._shard_start = np.cumsum([0] + sizes)
+            self._pool = ThreadPoolExecutor(threads) if threads > 1 and len(sizes) > 1 else None
+            self._origins = torch.cat([s.origins_t for s in self._shards])
+        else:
+            self._worlds = _Worlds(character, num_envs, friction, *dims, str(self.device), substeps, sim_dt,
+                                   graph, njmax, nconmax)
+            self._origins = None  # every world is at the origin
+
+    # ---------------------------------------------------------------- control and stepping
+    def set_targets(self, joint_target_q: torch.Tensor) -> None:
+        """PD position targets [N, num_coords - 7] in joint_q layout without the root (ball: xyzw quaternion,
+        hinge: angle)."""
+        if self.layout == "worlds":
+            self._worlds.set_targets(joint_target_q)
+            return
+        for shard, start in zip(self._shards, self._shard_start):
+            shard.set_targets(joint_target_q[start : start + shard.count])
+
+    def step(self) -> None:
+        """``substeps`` physics steps of ``sim_dt`` with the current targets."""
+        if self.layout == "worlds":
+            self._worlds.step()
+            return
+        if self._pool is None:
+            for shard in self._shards:
+                shard.step(self.substeps, self.sim_dt)
+        else:
+            list(self._pool.map(lambda s: s.step(self.substeps, self.sim_dt), self._shards))
+
+    # ---------------------------------------------------------------- state io
+    def _batched(self, name: str) -> torch.Tensor:
+        if self.layout == "worlds":
+            return getattr(self._worlds, name)
+        parts = [getattr(s, name) for s in self._shards]
+        return parts[0] if len(parts) == 1 else torch.cat(parts)
+
+    def get_state(self) -> CharacterState:
+        """The physics state with env-local positions (env origin subtracted)."""
+        joint_q, joint_qd = self._batched("joint_q"), self._batched("joint_qd")
+        body_q, body_qd = self._batched("body_q"), self._batched("body_qd")
+        body_pos, body_rot = body_q[..., :3], body_q[..., 3:]
+        if self._origins is not None:
+            body_pos = body_pos - self._origins[:, None, :]
+            joint_q = torch.cat([joint_q[:, :3] - self._origins, joint_q[:, 3:]], dim=1)
+        com = body_pos + quat_rotate(body_rot, self.body_com)
+        mass = self.body_masses[:, None]
+        return CharacterState(
+            root_pos=body_pos[:, 0], root_rot=body_rot[:, 0],
+            root_lin_vel=body_qd[:, 0, :3], root_ang_vel=body_qd[:, 0, 3:],
+            joint_q=joint_q, joint_qd=joint_qd,
+            body_pos=body_pos, body_rot=body_rot, body_lin_vel=body_qd[..., :3], body_ang_vel=body_qd[..., 3:],
+            com_pos=(com * mass).sum(1) / self._total_mass,
+            com_vel=(body_qd[..., :3] * mass).sum(1) / self._total_mass,
+        )
+
+    def reset_envs(self, env_ids: torch.Tensor, joint_q: torch.Tensor, joint_qd: torch.Tensor) -> None:
+        """Set envs ``env_ids`` [k] to ``joint_q`` [k, num_coords] (env-local root) and ``joint_qd`` [k, num_dofs];
+        :meth:`get_state` reflects them at once, their solver warm-start is cleared, other envs are untouched."""
+        if self.layout == "worlds":
+            self._worlds.reset(env_ids.to(self.device), joint_q, joint_qd)
+            return
+        env_ids = env_ids.cpu()
+        for shard, start in zip(self._shards, self._shard_start):
+            sel = (env_ids >= start) & (env_ids < start + shard.count)
+            if sel.any():
+                shard.reset(env_ids[sel] - int(start), joint_q[sel], joint_qd[sel])
+
+    def ground_contacts(self) -> torch.Tensor:
+        """[N, B] bool: the body touched the ground in the last substep of the last :meth:`step`."""
+        contact = self._batched("contact")
+        return contact if self._contact_mask is None else contact & self._contact_mask

@@ -1,0 +1,178 @@
+"""MotionLibrary: exact frames, slerp between frames, finite-difference velocities, cycles, clamping, phase."""
+
+import math
+
+import pytest
+import torch
+
+from mimic import ASSETS_DIR
+from mimic.motion import rotations as rot
+from mimic.motion.clip import load_clip
+from mimic.motion.library import MotionLibrary, MotionLibraryError, _frames_joint_q
+from mimic.motion.skeleton import Skeleton
+
+CLIP_JOINTS = {j: j for j in ["chest", "neck", "right_hip", "right_knee", "right_ankle", "right_shoulder",
+                              "right_elbow", "left_hip", "left_knee", "left_ankle", "left_shoulder",
+                              "left_elbow"]}
+
+
+@pytest.fixture(scope="module")
+def skeleton():
+    return Skeleton.from_mjcf(ASSETS_DIR / "characters" / "humanoid.xml")
+
+
+@pytest.fixture(scope="module")
+def clips():
+    return [load_clip(n) for n in ("walk", "kick", "roll", "backflip")]
+
+
+@pytest.fixture(scope="module")
+def lib(clips, skeleton):
+    return MotionLibrary(clips, skeleton, CLIP_JOINTS)
+
+
+def frame_q(clip, skeleton):
+    return torch.tensor(_frames_joint_q(clip, skeleton, CLIP_JOINTS), dtype=torch.float32)
+
+
+def test_frame_times_return_frames_exactly(lib, clips, skeleton):
+    for c, clip in enumerate(clips):
+        q = frame_q(clip, skeleton)
+        frames = torch.arange(0, clip.num_frames - 1, 3)
+        times = torch.tensor(clip.frame_times[frames.numpy()], dtype=torch.float64)
+        s = lib.sample(torch.full_like(frames, c), times)
+        torch.testing.assert_close(s.joint_q, q[frames], atol=1e-6, rtol=0)
+        pos, wrot = skeleton.forward_kinematics(q[frames])
+        torch.testing.assert_close(s.body_pos, pos, atol=1e-5, rtol=0)
+        assert float(rot.quat_diff_angle(s.body_rot, wrot).max()) < 1e-4
+
+
+def test_half_way_is_the_slerp(lib, clips, skeleton):
+    clip = clips[3]  # backflip: 16 fps, large rotations between frames
+    q = frame_q(clip, skeleton)
+    f = 10
+    t = 0.5 * (clip.frame_times[f] + clip.frame_times[f + 1])
+    s = lib.sample(torch.tensor([3]), torch.tensor([t], dtype=torch.float64))
+    chest = skeleton.coord_start[skeleton.body_index("chest")]
+    expect = rot.quat_slerp(q[f, chest : chest + 4], q[f + 1, chest : chest + 4], torch.tensor(0.5))
+    assert float(rot.quat_diff_angle(s.joint_q[0, chest : chest + 4], expect)) < 1e-5
+    # a hand slerp at 1/2: the normalized sum of the two (sign-aligned) quaternions
+    a, b = q[f, 3:7], q[f + 1, 3:7]
+    b = b if float((a * b).sum()) >= 0 else -b
+    half = (a + b) / (a + b).norm()
+    assert float(rot.quat_diff_angle(s.root_rot[0], half)) < 1e-5
+    torch.testing.assert_close(s.root_pos[0], 0.5 * (q[f, 0:3] + q[f + 1, 0:3]), atol=1e-6, rtol=0)
+
+
+def test_velocities_are_frame_differences(lib, clips, skeleton):
+    """Within interval [t_f, t_f+1] every velocity is the finite difference of the poses at its two ends."""
+    walk = clips[0]
+    f = torch.tensor([3, 11, 20, 30])
+    t0 = torch.tensor(walk.frame_times[f.numpy()], dtype=torch.float64)
+    t1 = torch.tensor(walk.frame_times[(f + 1).numpy()], dtype=torch.float64)
+    ids = torch.zeros(4, dtype=torch.long)
+    a, b, mid = lib.sample(ids, t0), lib.sample(ids, t1), lib.sample(ids, 0.3 * t0 + 0.7 * t1)
+    dt = (t1 - t0).float()[:, None]
+    com_a = skeleton.body_com_world(a.body_pos, a.body_rot)
+    com_b = skeleton.body_com_world(b.body_pos, b.body_rot)
+    torch.testing.assert_close(mid.body_lin_vel, (com_b - com_a) / dt[:, :, None], atol=1e-3, rtol=1e-4)
+    torch.testing.assert_close(mid.com_vel, (b.com_pos - a.com_pos) / dt, atol=1e-3, rtol=1e-4)
+    w = rot.quat_to_rotvec(rot.quat_canonical(rot.quat_mul(b.body_rot, rot.quat_conj(a.body_rot)))) / dt[:, :, None]
+    torch.testing.assert_close(mid.body_ang_vel, w, atol=1e-3, rtol=1e-4)
+    for bi, jt in enumerate(skeleton.joint_types):
+        s, d = skeleton.coord_start[bi], skeleton.dof_start[bi]
+        if jt == "ball":
+            qa, qb = a.joint_q[:, s : s + 4], b.joint_q[:, s : s + 4]
+            wj = rot.quat_to_rotvec(rot.quat_canonical(rot.quat_mul(qb, rot.quat_conj(qa)))) / dt
+            torch.testing.assert_close(mid.joint_qd[:, d : d + 3], wj, atol=1e-3, rtol=1e-4)
+        elif jt == "hinge":
+            torch.testing.assert_close(mid.joint_qd[:, d], (b.joint_q[:, s] - a.joint_q[:, s]) / dt[:, 0],
+                                       atol=1e-3, rtol=1e-4)
+    # the root's linear velocity is that of its centre of mass (Newton's free-joint convention)
+    torch.testing.assert_close(mid.root_lin_vel, mid.body_lin_vel[:, 0])
+
+
+def test_velocities_match_instantaneous_finite_differences(lib, skeleton):
+    """Against a small-step finite difference of the sampled pose anywhere inside an interval. Tolerance
+    0.1 m/s and 0.1 rad/s: body poses interpolate linearly per frame, so the instantaneous rate of a body's
+    COM departs from the interval rate by the slerp's curvature (largest on the shins)."""
+    h = 1e-3
+    ids = torch.zeros(6, dtype=torch.long)
+    t = torch.tensor([0.11, 0.31, 0.52, 0.71, 0.93, 1.13], dtype=torch.float64)
+    a, b = lib.sample(ids, t), lib.sample(ids, t + h)
+    com_a = skeleton.body_com_world(a.body_pos, a.body_rot)
+    com_b = skeleton.body_com_world(b.body_pos, b.body_rot)
+    torch.testing.assert_close((com_b - com_a) / h, a.body_lin_vel, atol=0.1, rtol=0)
+    torch.testing.assert_close((b.root_pos - a.root_pos) / h, (com_b - com_a)[:, 0] / h, atol=0.1, rtol=0)
+    w = rot.quat_to_rotvec(rot.quat_canonical(rot.quat_mul(b.body_rot, rot.quat_conj(a.body_rot)))) / h
+    torch.testing.assert_close(w, a.body_ang_vel, atol=0.1, rtol=0)
+
+
+def test_walk_cycles_carry_root_forward(lib, clips):
+    walk = clips[0]
+    T = walk.duration
+    cycles = torch.tensor([0, 1, 7], dtype=torch.float64)
+    ids = torch.zeros(3, dtype=torch.long)
+    for tau in (0.0, 0.4):
+        s = lib.sample(ids, cycles * T + tau)
+        step = s.root_pos[1] - s.root_pos[0]
+        assert float(step[0]) == pytest.approx(1.24, abs=0.01)  # along its heading (+x)
+        assert abs(float(step[1])) < 0.01 and abs(float(step[2])) < 1e-6
+        torch.testing.assert_close(s.root_pos[2] - s.root_pos[0], 7 * step, atol=1e-4, rtol=0)
+        # everything else about the pose is periodic
+        torch.testing.assert_close(s.joint_q[2, 3:], s.joint_q[0, 3:], atol=1e-5, rtol=0)
+        torch.testing.assert_close(s.body_pos[2] - s.body_pos[0], (7 * step).expand(15, 3), atol=1e-4, rtol=0)
+        torch.testing.assert_close(s.joint_qd[2], s.joint_qd[0])
+
+
+def test_non_looping_clip_clamps(lib, clips):
+    kick = clips[1]
+    assert not bool(lib.loop[1])
+    end = lib.sample(torch.tensor([1]), torch.tensor([kick.duration], dtype=torch.float64))
+    past = lib.sample(torch.tensor([1, 1]), torch.tensor([kick.duration + 0.5, 10 * kick.duration], dtype=torch.float64))
+    torch.testing.assert_close(past.joint_q, end.joint_q.expand(2, -1))
+    torch.testing.assert_close(past.body_pos, end.body_pos.expand(2, -1, -1))
+
+
+def test_phase(lib, clips):
+    walk, kick = clips[0], clips[1]
+    T = walk.duration
+    ids = torch.zeros(4, dtype=torch.long)
+    ph = lib.phase(ids, torch.tensor([0.0, 0.25 * T, 3.5 * T, T], dtype=torch.float64))
+    torch.testing.assert_close(ph, torch.tensor([0.0, 0.25, 0.5, 0.0]), atol=1e-6, rtol=0)
+    pk = lib.phase(torch.tensor([1, 1]), torch.tensor([0.5 * kick.duration, 2 * kick.duration], dtype=torch.float64))
+    assert float(pk[0]) == pytest.approx(0.5, abs=1e-6)
+    assert 0.99 < float(pk[1]) < 1.0
+
+
+def test_roll_uneven_frame(lib, clips):
+    """roll has one 0.0327 s frame: times after it still land on the right frames."""
+    roll = clips[2]
+    q = torch.tensor(roll.frame_times)
+    f = int(torch.argmax(q.diff()))
+    t = torch.tensor([roll.frame_times[f + 1], roll.frame_times[f + 5]], dtype=torch.float64)
+    s = lib.sample(torch.tensor([2, 2]), t)
+    ref = frame_q(roll, lib.skeleton)
+    torch.testing.assert_close(s.joint_q, ref[[f + 1, f + 5]], atol=1e-6, rtol=0)
+
+
+def test_mixed_batch_and_device(lib):
+    ids = torch.tensor([0, 1, 2, 3, 0])
+    t = torch.tensor([0.2, 0.3, 0.4, 0.5, 0.2], dtype=torch.float64)
+    s = lib.sample(ids, t)
+    assert s.joint_q.shape == (5, 43) and s.body_pos.shape == (5, 15, 3) and s.joint_qd.shape == (5, 34)
+    torch.testing.assert_close(s.joint_q[0], s.joint_q[4])
+    assert bool(s.is_finite().all())
+    norms = s.body_rot.norm(dim=-1)
+    torch.testing.assert_close(norms, torch.ones_like(norms), atol=1e-5, rtol=0)
+
+
+def test_joint_map_errors(clips, skeleton):
+    with pytest.raises(MotionLibraryError, match="tail"):
+        MotionLibrary(clips[:1], skeleton, {**CLIP_JOINTS, "chest": "tail"})
+    with pytest.raises(MotionLibraryError, match="wing"):
+        MotionLibrary(clips[:1], skeleton, {**CLIP_JOINTS, "wing": "chest"})
+    with pytest.raises(MotionLibraryError, match="hinge"):
+        MotionLibrary(clips[:1], skeleton, {**CLIP_JOINTS, "right_knee": "right_hip"})
+    with pytest.raises(MotionLibraryError, match="at least one"):
+        MotionLibrary([], skeleton, CLIP_JOINTS)

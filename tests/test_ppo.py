@@ -1,0 +1,312 @@
+"""PPO learner: normaliser, networks, clipped loss, GAE / TD(lambda) vs hand loops, trainer on the toy env."""
+
+import math
+
+import pytest
+import torch
+from omegaconf import OmegaConf
+from tensordict import TensorDict
+from torchrl.envs.utils import ExplorationType, check_env_specs, set_exploration_type
+
+from mimic.algos.evaluate import evaluate
+from mimic.algos.logger import read_metrics
+from mimic.algos.networks import actor_normalizer, build_actor_critic
+from mimic.algos.normalizer import RunningNormalizer
+from mimic.algos.ppo import compute_advantages, explained_variance, make_loss, refresh_log_prob
+from mimic.algos.trainer import Trainer
+from mimic.config import Config
+from tests.toy_env import ToyTrackingEnv, make_toy_env
+
+
+def small_cfg(**algo):
+    cfg = OmegaConf.structured(Config)
+    cfg.algo.actor_hidden = [16, 16]
+    cfg.algo.critic_hidden = [16, 16]
+    for key, value in algo.items():
+        cfg.algo[key] = value
+    return cfg
+
+
+# ------------------------------------------------------------------------------------------------ normaliser
+def test_normalizer_matches_batch_statistics_and_clips():
+    torch.manual_seed(0)
+    norm = RunningNormalizer(3, clip=5.0, min_std=1e-3)
+    x = torch.randn(2, 50, 3) * torch.tensor([1.0, 10.0, 0.1]) + torch.tensor([2.0, -3.0, 7.0])
+    y = torch.randn(30, 3) * 2.0
+    norm.update(x)
+    norm.update(y)
+    allx = torch.cat([x.reshape(-1, 3), y]).double()
+    torch.testing.assert_close(norm.mean, allx.mean(0).float())
+    torch.testing.assert_close(norm.std, allx.var(0, correction=0).sqrt().float())
+    probe = torch.tensor([[2.0, -3.0, 7.0], [1e3, -1e3, 7.0]])
+    out = norm(probe)
+    torch.testing.assert_close(out[0], (probe[0] - norm.mean) / norm.std)
+    assert out[1, 0] == 5.0 and out[1, 1] == -5.0
+
+
+def test_normalizer_identity_before_data_min_std_and_freeze():
+    norm = RunningNormalizer(2, min_std=0.5, freeze_after=10)
+    x = torch.tensor([[1.0, -2.0]])
+    torch.testing.assert_close(norm(x), x)  # count 0: mean 0, std 1
+    norm.update(torch.full((10, 2), 3.0))  # constant feature: std floored at min_std
+    torch.testing.assert_close(norm.std, torch.full((2,), 0.5))
+    torch.testing.assert_close(norm.mean, torch.full((2,), 3.0))
+    norm.update(torch.full((10, 2), -100.0))  # frozen after 10 samples
+    assert float(norm.count) == 10.0
+    torch.testing.assert_close(norm.mean, torch.full((2,), 3.0))
+
+
+def test_normalizer_merge_is_exact():
+    torch.manual_seed(1)
+    a, b, both = RunningNormalizer(4), RunningNormalizer(4), RunningNormalizer(4)
+    xa, xb = torch.randn(37, 4) * 3 + 1, torch.randn(11, 4) - 2
+    a.update(xa), b.update(xb), both.update(xa), both.update(xb)
+    a.merge(*b.sufficient_stats())
+    for name in ("count", "sum", "sumsq", "mean", "std"):
+        assert torch.equal(getattr(a, name), getattr(both, name)), name
+
+
+def test_normalizer_forward_is_vmap_safe():
+    norm = RunningNormalizer(3)
+    norm.update(torch.randn(20, 3))
+    x = torch.randn(4, 5, 3)
+    torch.testing.assert_close(torch.vmap(norm)(x), norm(x))
+
+
+# -------------------------------------------------------------------------------------------------- networks
+def test_networks_share_normalizer_and_start_near_zero():
+    cfg = small_cfg()
+    actor, critic, norm = build_actor_critic(8, 3, cfg.algo)
+    assert actor_normalizer(actor) is norm
+    assert next(m for m in critic.modules() if isinstance(m, RunningNormalizer)) is norm
+    td = TensorDict(observation=torch.randn(64, 8) * 3, batch_size=[64])
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        out = actor(td.clone())
+    assert out["loc"].abs().max() < 0.05  # last layer ~ U(-0.01, 0.01), zero bias
+    torch.testing.assert_close(out["action"], out["loc"])  # deterministic = Gaussian mean
+    torch.testing.assert_close(out["scale"], torch.full_like(out["scale"], cfg.algo.action_std))
+    assert not any(p.requires_grad for n, p in actor.named_parameters() if "scale" in n)
+    learned, _, _ = build_actor_critic(8, 3, small_cfg(learn_std=True).algo)
+    assert any("state_independent_scale" in n for n, _ in learned.named_parameters())
+
+
+# ------------------------------------------------------------------------------------------------------ loss
+def test_clipped_objective_matches_hand_computation():
+    torch.manual_seed(0)
+    eps = 0.2
+    cfg = small_cfg(clip_epsilon=eps, critic_coeff=0.5)
+    actor, critic, _ = build_actor_critic(2, 1, cfg.algo)
+    loss = make_loss(actor, critic, cfg.algo)
+    n = 6
+    obs = torch.randn(n, 2)
+    action = torch.randn(n, 1) * 0.1
+    with torch.no_grad():
+        loc = actor.module[0](TensorDict(observation=obs, batch_size=[n]))["loc"]
+        logp = torch.distributions.Normal(loc, cfg.algo.action_std).log_prob(action).sum(-1)
+        value = critic(TensorDict(observation=obs, batch_size=[n]))["state_value"]
+    # ratios exp(delta): inside the clip range, above 1 + eps and below 1 - eps, with both advantage signs
+    delta = torch.tensor([0.1, 0.5, -0.5, 0.1, 0.5, -0.5])
+    adv = torch.tensor([1.0, 2.0, 0.5, -1.0, -0.5, -2.0])[:, None]
+    target = torch.randn(n, 1)
+    data = TensorDict(observation=obs, action=action, action_log_prob=logp - delta, advantage=adv,
+                      value_target=target, batch_size=[n])
+    out = loss(data)
+    a = (adv - adv.mean()) / adv.std()  # per-minibatch normalisation (Bessel-corrected std)
+    ratio = delta.exp()[:, None]
+    hand = -torch.minimum(ratio * a, ratio.clamp(1 - eps, 1 + eps) * a).mean()
+    torch.testing.assert_close(out["loss_objective"], hand, rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(out["loss_critic"], 0.5 * (value - target).square().mean(), rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(out["clip_fraction"], torch.tensor(4 / 6))
+    torch.testing.assert_close(out["kl_approx"], -delta.mean(), rtol=1e-5, atol=1e-6)
+
+
+def _hand_estimates(r, v, v_next, term, done, gamma, lmbda):
+    """GAE advantages and TD(lambda) returns by explicit backward loops over time."""
+    n, t_len = r.shape
+    adv = torch.zeros(n, t_len)
+    ret = torch.zeros(n, t_len)
+    for i in range(n):
+        a_next, g_next = 0.0, 0.0
+        for t in reversed(range(t_len)):
+            not_term = 1.0 - float(term[i, t])
+            cont = 0.0 if (done[i, t] or t == t_len - 1) else 1.0
+            delta = r[i, t] + gamma * not_term * v_next[i, t] - v[i, t]
+            a_next = delta + gamma * lmbda * cont * a_next
+            adv[i, t] = a_next
+            bootstrap = (1 - lmbda * cont) * v_next[i, t] + lmbda * cont * g_next
+            g_next = r[i, t] + gamma * not_term * bootstrap
+            ret[i, t] = g_next
+    return adv, ret
+
+
+@pytest.mark.parametrize("estimator", ["gae", "td_lambda"])
+def test_advantages_match_hand_loop_with_truncation_and_termination(estimator):
+    torch.manual_seed(0)
+    gamma, lmbda = 0.95, 0.9
+    cfg = small_cfg(estimator=estimator, gamma=gamma, lmbda=lmbda)
+    actor, critic, norm = build_actor_critic(3, 1, cfg.algo)
+    norm.update(torch.randn(50, 3) * 2)  # a non-trivial normaliser inside the critic
+    loss = make_loss(actor, critic, cfg.algo)
+    n, t_len = 2, 6
+    reward = torch.rand(n, t_len, 1)
+    terminated = torch.zeros(n, t_len, 1, dtype=torch.bool)
+    truncated = torch.zeros(n, t_len, 1, dtype=torch.bool)
+    truncated[0, 2] = True  # bootstraps gamma * V(terminal obs), cuts the lambda chain
+    terminated[1, 3] = True  # no bootstrap
+    done = terminated | truncated
+    # As a collector lays it out: next obs [t] is obs [t + 1], except after a done (auto-reset obs follows).
+    next_obs = torch.randn(n, t_len, 3)
+    obs = torch.cat([torch.randn(n, 1, 3), next_obs[:, :-1]], 1)
+    obs[:, 1:][done[:, :-1, 0]] = torch.randn(int(done[:, :-1].sum()), 3)
+    data = TensorDict(
+        observation=obs, action=torch.zeros(n, t_len, 1),
+        next=TensorDict(observation=next_obs, reward=reward, done=done, terminated=terminated,
+                        truncated=truncated, batch_size=[n, t_len]),
+        batch_size=[n, t_len],
+    ).refine_names(None, "time")
+    compute_advantages(loss, data)
+    with torch.no_grad():
+        v = critic(TensorDict(observation=obs, batch_size=[n, t_len]))["state_value"][..., 0]
+        v_next = critic(TensorDict(observation=next_obs, batch_size=[n, t_len]))["state_value"][..., 0]
+    adv, ret = _hand_estimates(reward[..., 0], v, v_next, terminated[..., 0], done[..., 0], gamma, lmbda)
+    torch.testing.assert_close(data["value_target"][..., 0], ret, rtol=1e-5, atol=1e-5)
+    torch.testing.assert_close(data["advantage"][..., 0], adv, rtol=1e-5, atol=1e-5)
+    # the two special steps, written out
+    torch.testing.assert_close(data["value_target"][0, 2, 0], reward[0, 2, 0] + gamma * v_next[0, 2])
+    torch.testing.assert_close(data["value_target"][1, 3, 0], reward[1, 3, 0])
+
+
+def test_loss_sees_normalizer_updates_in_place():
+    """ClipPPOLoss holds functional copies of the parameters and buffers: the normaliser must be updated in place
+    so that the loss, the value estimator and the modules agree."""
+    torch.manual_seed(0)
+    cfg = small_cfg()
+    actor, critic, norm = build_actor_critic(3, 2, cfg.algo)
+    loss = make_loss(actor, critic, cfg.algo)
+    td = TensorDict(observation=torch.randn(5, 4, 3) * 10 + 5, action=torch.randn(5, 4, 2) * 0.05,
+                    next=TensorDict(observation=torch.randn(5, 4, 3) * 10 + 5, reward=torch.zeros(5, 4, 1),
+                                    done=torch.zeros(5, 4, 1, dtype=torch.bool),
+                                    terminated=torch.zeros(5, 4, 1, dtype=torch.bool), batch_size=[5, 4]),
+                    batch_size=[5, 4]).refine_names(None, "time")
+    norm.update(td["observation"])
+    refresh_log_prob(actor, loss, td)
+    compute_advantages(loss, td)
+    with torch.no_grad():
+        direct = critic(td.select("observation").clone())["state_value"]
+    torch.testing.assert_close(td["state_value"], direct)
+    out = loss(td.reshape(-1))
+    assert abs(float(out["kl_approx"])) < 1e-6  # behaviour log-probs refreshed under the new statistics
+
+
+def test_explained_variance():
+    target = torch.tensor([1.0, 2.0, 3.0, 4.0])
+    assert float(explained_variance(target, target)) == pytest.approx(1.0)
+    assert float(explained_variance(target, torch.full_like(target, 2.5))) == pytest.approx(0.0)
+
+
+# ---------------------------------------------------------------------------------------- toy env, evaluation
+def test_toy_env_specs_and_partial_reset():
+    env = ToyTrackingEnv(num_envs=4, seed=0)
+    check_env_specs(env)
+    env.reset()
+    env.rand_step(env.reset())
+    before = env.pos.clone()
+    env.reset(TensorDict(_reset=torch.tensor([[True], [False], [False], [True]]), batch_size=[4]))
+    assert torch.equal(env.pos[1:3], before[1:3]) and not torch.equal(env.pos[[0, 3]], before[[0, 3]])
+
+
+def test_evaluate_counts_each_env_until_first_done():
+    env = ToyTrackingEnv(num_envs=3, rsi=False, et=True, eval_horizon_steps=30, seed=0)
+    still = lambda td: td.set("action", torch.zeros(3, 3))  # noqa: E731  (the target runs away: a "fall")
+    result = evaluate(still, env)
+    assert result["terminated_fraction"] == 1.0
+    assert 1 <= result["episode_length"] < 30
+    assert result["nr"] < result["episode_length"] / 30  # each step's reward < 1
+    assert "tracking_error" in result
+    # a perfect tracker: action = (target_next - pos) / (speed * dt), never falls, NR close to 1
+    def tracker(td):
+        pos, target_now = env.pos, env._target()
+        t = env.phase0[:, None] + env.omega * env.dt * (env.steps[:, None].float() + 1)
+        target_next = 0.5 * torch.sin(t + env.dim_offsets)
+        return td.set("action", ((target_next - pos) / (env.speed * env.dt)).clamp(-1, 1))
+    result = evaluate(tracker, env)
+    assert result["episode_length"] == 30 and result["terminated_fraction"] == 0.0
+    assert result["nr"] > 0.99
+
+
+# ---------------------------------------------------------------------------------------------------- trainer
+def toy_cfg(tmp_path, **train):
+    cfg = small_cfg(action_std=0.3, actor_lr=1e-3, num_epochs=3, num_minibatches=2)
+    cfg.env.num_envs = 8
+    cfg.train.steps_per_env = 16
+    cfg.train.eval_every = 2
+    cfg.train.eval_episodes = 4
+    cfg.train.checkpoint_every = 2
+    cfg.train.log_every = 0
+    cfg.run_dir = str(tmp_path / "run")
+    for key, value in train.items():
+        cfg.train[key] = value
+    return cfg
+
+
+def test_trainer_writes_csv_tensorboard_and_checkpoints(tmp_path):
+    cfg = toy_cfg(tmp_path, max_iterations=3)
+    trainer = Trainer(cfg, make_toy_env, progress=False)
+    result = trainer.run()
+    trainer.close()
+    run = tmp_path / "run"
+    assert result["stop_reason"] == "max_iterations" and result["samples"] == 3 * 8 * 16
+    rows = read_metrics(run / "metrics.csv")
+    assert [r["iteration"] for r in rows] == [1, 2, 3]
+    assert math.isnan(rows[0]["eval_nr"]) and 0.0 <= rows[1]["eval_nr"] <= 1.0
+    for key in ("samples_per_s", "reward_mean", "loss_policy", "loss_critic", "kl_approx", "clip_fraction",
+                "explained_variance", "episode_length_mean", "terminated_fraction", "eval_episode_length"):
+        assert key in rows[0], key
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["ckpt_00000002.pt", "ckpt_00000003.pt"]
+    assert list((run / "tb").glob("events.out.tfevents.*"))
+    assert OmegaConf.load(run / "config.yaml").env.num_envs == 8
+
+
+def test_trainer_stops_on_samples_and_wall_clock(tmp_path):
+    trainer = Trainer(toy_cfg(tmp_path, max_samples=300, eval_every=0), make_toy_env, progress=False)
+    assert trainer.run()["samples"] == 384  # 3 iterations of 128 reach 300
+    trainer.close()
+    trainer = Trainer(toy_cfg(tmp_path / "w", max_wall_seconds=1e-9, eval_every=0), make_toy_env, progress=False)
+    out = trainer.run()
+    trainer.close()
+    assert out["stop_reason"] == "max_wall_seconds" and out["iteration"] == 1
+
+
+def test_episode_lengths_from_done_flags(tmp_path):
+    trainer = Trainer(toy_cfg(tmp_path), make_toy_env, progress=False)
+    trainer.episode_steps = torch.tensor([5, 0, 0, 0, 0, 0, 0, 0])
+    done = torch.zeros(8, 4, 1, dtype=torch.bool)
+    terminated = torch.zeros(8, 4, 1, dtype=torch.bool)
+    done[0, 1] = terminated[0, 1] = True  # env 0: 5 carried + 2 steps, terminated
+    done[1, 3] = True  # env 1: 4 steps, truncated
+    data = TensorDict(next=TensorDict(done=done, terminated=terminated, reward=torch.ones(8, 4, 1),
+                                      batch_size=[8, 4]), batch_size=[8, 4])
+    stats = trainer._episode_stats(data)
+    trainer.close()
+    assert stats["episodes_finished"] == 2
+    assert stats["episode_length_mean"] == pytest.approx((7 + 4) / 2)
+    assert stats["terminated_fraction"] == pytest.approx(0.5)
+    assert trainer.episode_steps.tolist() == [2, 0, 4, 4, 4, 4, 4, 4]
+
+
+def test_reward_rises_on_toy_env(tmp_path):
+    cfg = toy_cfg(tmp_path, max_iterations=24, eval_every=0, checkpoint_every=0)
+    cfg.env.num_envs = 32
+    cfg.algo.actor_hidden = [64, 64]
+    cfg.algo.critic_hidden = [64, 64]
+    cfg.train.steps_per_env = 32
+    torch.set_flush_denormal(True)
+    trainer = Trainer(cfg, make_toy_env, progress=False)
+    trainer.run()
+    final = trainer.evaluate()
+    trainer.close()
+    rows = read_metrics(tmp_path / "run" / "metrics.csv")
+    first = sum(r["reward_mean"] for r in rows[:3]) / 3
+    last = sum(r["reward_mean"] for r in rows[-3:]) / 3
+    assert last > first + 0.15, (first, last)
+    assert final["eval_nr"] > 0.7, final

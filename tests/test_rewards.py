@@ -1,0 +1,222 @@
+import math
+from pathlib import Path
+
+import pytest
+import torch
+from omegaconf import OmegaConf
+
+from mimic.envs import rewards
+from mimic.envs.rewards import ImitationReward, imitation_reward, task_mix
+from mimic.motion.rotations import quat_mul
+from tests.character_states import (
+    HUMANOID_EE,
+    axis_angle,
+    humanoid_layout,
+    move_whole_character,
+    random_state,
+)
+
+CONF = Path(__file__).resolve().parents[1] / "conf" / "reward"
+PAPER = OmegaConf.load(CONF / "paper.yaml")
+RELEASE = OmegaConf.load(CONF / "deepmimic_release.yaml")
+LAYOUT = humanoid_layout()
+EE = torch.tensor(HUMANOID_EE)
+# Release weights of the joints used below: DiffWeights / 4.8.
+W_ROOT, W_CHEST, W_KNEE = 1.0 / 4.8, 0.5 / 4.8, 0.3 / 4.8
+
+
+def pair(seed=0, n=4):
+    ref = random_state(LAYOUT, n=n, seed=seed)
+    return ref.clone(), ref
+
+
+def terms_of(cfg, sim, ref, **kw):
+    return ImitationReward.from_config(cfg, LAYOUT, EE)(sim, ref, **kw)
+
+
+def rotate_joint(state, name, angle):
+    """Compose joint `name` with a rotation of `angle` about a fixed oblique axis (or add to a hinge)."""
+    j = LAYOUT.index_of(name)
+    s = state.clone()
+    if LAYOUT.types[j] == "ball":
+        cols = LAYOUT.ball_q_idx[(LAYOUT.ball_ids == j).nonzero().item()]
+        s.joint_q[:, cols] = quat_mul(s.joint_q[:, cols], axis_angle([0.3, -0.5, 0.8], angle))
+    else:
+        col = LAYOUT.hinge_q_idx[(LAYOUT.hinge_ids == j).nonzero().item()]
+        s.joint_q[:, col] += angle
+    return s
+
+
+@pytest.mark.parametrize("cfg", [PAPER, RELEASE], ids=["paper", "release"])
+def test_perfect_imitation_scores_one(cfg):
+    sim, ref = pair()
+    total, terms = terms_of(cfg, sim, ref)
+    assert set(terms) == set(cfg.terms)
+    for name, r in terms.items():
+        assert r.shape == (4,)
+        assert torch.all(r >= 0.99999), name
+    torch.testing.assert_close(total, torch.ones(4), atol=1e-5, rtol=0)
+
+
+def test_pose_term_one_ball_joint_paper_and_release():
+    sim, ref = pair()
+    sim = rotate_joint(sim, "chest", 0.3)
+    _, paper = terms_of(PAPER, sim, ref)
+    _, release = terms_of(RELEASE, sim, ref)
+    torch.testing.assert_close(paper["pose"], torch.full((4,), math.exp(-2 * 0.09)))
+    torch.testing.assert_close(release["pose"], torch.full((4,), math.exp(-2 * W_CHEST * 0.09)), rtol=1e-4, atol=0)
+    assert torch.all(paper["velocity"] >= 0.99999)  # the pose change alone leaves the other terms at 1
+
+
+def test_pose_term_hinge_and_sum_over_joints():
+    sim, ref = pair()
+    sim = rotate_joint(rotate_joint(sim, "right_knee", 0.3), "neck", 0.4)
+    r = rewards.pose_reward(sim, ref, LAYOUT, scale=2.0)
+    torch.testing.assert_close(r, torch.full((4,), math.exp(-2 * (0.09 + 0.16))))
+    _, release = terms_of(RELEASE, rotate_joint(ref, "right_knee", 0.3), ref)
+    torch.testing.assert_close(release["pose"], torch.full((4,), math.exp(-2 * W_KNEE * 0.09)), rtol=1e-4, atol=0)
+
+
+def test_pose_term_is_shortest_arc_for_negated_quaternions():
+    sim, ref = pair()
+    sim.joint_q[:, LAYOUT.ball_q_idx] *= -1.0
+    sim.root_rot = -sim.root_rot
+    for cfg in (PAPER, RELEASE):
+        _, terms = terms_of(cfg, sim, ref)
+        assert torch.all(terms["pose"] >= 0.99999)
+    _, release = terms_of(RELEASE, sim, ref)
+    assert torch.all(release["root"] >= 0.99999)
+    # Past pi the arc folds back: a 2*pi - 0.3 rotation is 0.3 away.
+    far = rotate_joint(ref, "chest", 2 * math.pi - 0.3)
+    torch.testing.assert_close(rewards.pose_error(far, ref, LAYOUT), torch.full((4,), 0.09), rtol=1e-4, atol=0)
+
+
+def test_root_rotation_counts_only_in_release():
+    sim, ref = pair()
+    sim.root_rot = quat_mul(sim.root_rot, axis_angle([0.0, 1.0, 0.0], 0.3))
+    _, paper = terms_of(PAPER, sim, ref)
+    _, release = terms_of(RELEASE, sim, ref)
+    assert torch.all(paper["pose"] >= 0.99999)
+    torch.testing.assert_close(release["pose"], torch.full((4,), math.exp(-2 * W_ROOT * 0.09)), rtol=1e-4, atol=0)
+    torch.testing.assert_close(release["root"], torch.full((4,), math.exp(-5 * 0.1 * 0.09)), rtol=1e-4, atol=0)
+
+
+def test_velocity_term():
+    sim, ref = pair()
+    chest = LAYOUT.ball_qd_idx[0]
+    knee = LAYOUT.hinge_qd_idx[LAYOUT.hinge_ids.tolist().index(LAYOUT.index_of("right_knee"))]
+    sim.joint_qd[:, chest] += torch.tensor([0.3, 0.4, 0.0])  # |dw|^2 = 0.25
+    sim.joint_qd[:, knee] -= 2.0  # 4
+    _, paper = terms_of(PAPER, sim, ref)
+    torch.testing.assert_close(paper["velocity"], torch.full((4,), math.exp(-0.1 * 4.25)))
+    _, release = terms_of(RELEASE, sim, ref)
+    expect = math.exp(-0.1 * (W_CHEST * 0.25 + W_KNEE * 4.0))
+    torch.testing.assert_close(release["velocity"], torch.full((4,), expect), rtol=1e-4, atol=0)
+    # The root's angular velocity enters the release's velocity and root terms only.
+    sim, ref = pair()
+    sim.root_ang_vel = sim.root_ang_vel + torch.tensor([0.0, 0.0, 1.0])
+    _, paper = terms_of(PAPER, sim, ref)
+    _, release = terms_of(RELEASE, sim, ref)
+    assert torch.all(paper["velocity"] >= 0.99999)
+    torch.testing.assert_close(release["velocity"], torch.full((4,), math.exp(-0.1 * W_ROOT)), rtol=1e-4, atol=0)
+    torch.testing.assert_close(release["root"], torch.full((4,), math.exp(-5 * 0.001)), rtol=1e-5, atol=0)
+
+
+def test_end_effector_term_world_sum_and_heading_mean():
+    sim, ref = pair()
+    sim.body_pos[:, HUMANOID_EE[1]] += torch.tensor([0.03, 0.04, 0.0])  # 5 cm
+    _, paper = terms_of(PAPER, sim, ref)
+    _, release = terms_of(RELEASE, sim, ref)
+    torch.testing.assert_close(paper["end_effector"], torch.full((4,), math.exp(-40 * 0.0025)))
+    torch.testing.assert_close(release["end_effector"], torch.full((4,), math.exp(-40 * 0.0025 / 4)))
+    # A body that is not an end effector does not count.
+    sim, ref = pair()
+    sim.body_pos[:, 3] += 0.5
+    _, paper = terms_of(PAPER, sim, ref)
+    assert torch.all(paper["end_effector"] >= 0.99999)
+
+
+def test_heading_frame_end_effectors_ignore_placement_and_facing():
+    ref = random_state(LAYOUT, seed=3)
+    sim = move_whole_character(ref, axis_angle([0.0, 0.0, 1.0], 1.1), torch.tensor([2.0, -1.0, 0.0]))
+    _, paper = terms_of(PAPER, sim, ref)
+    _, release = terms_of(RELEASE, sim, ref)
+    torch.testing.assert_close(release["end_effector"], torch.ones(4))
+    assert torch.all(paper["end_effector"] < 0.5)
+    # Height is measured from the ground under each character: raise the sim with its ground.
+    lifted = move_whole_character(ref, axis_angle([0.0, 0.0, 1.0], 0.0), torch.tensor([0.0, 0.0, 0.3]))
+    _, on_step = terms_of(RELEASE, lifted, ref, sim_ground_height=torch.full((4,), 0.3))
+    _, floating = terms_of(RELEASE, lifted, ref)
+    torch.testing.assert_close(on_step["end_effector"], torch.ones(4))
+    torch.testing.assert_close(floating["end_effector"], torch.full((4,), math.exp(-40 * 0.09)))
+
+
+def test_com_term_position_paper_velocity_release():
+    sim, ref = pair()
+    sim.com_pos = sim.com_pos + torch.tensor([0.0, 0.1, 0.0])
+    _, paper = terms_of(PAPER, sim, ref)
+    _, release = terms_of(RELEASE, sim, ref)
+    torch.testing.assert_close(paper["com"], torch.full((4,), math.exp(-10 * 0.01)))
+    assert torch.all(release["com"] >= 0.99999)
+    sim, ref = pair()
+    sim.com_vel = sim.com_vel + torch.tensor([1.0, 0.0, 0.0])
+    _, release = terms_of(RELEASE, sim, ref)
+    torch.testing.assert_close(release["com"], torch.full((4,), math.exp(-10 * 0.1)))
+
+
+def test_root_term_position():
+    sim, ref = pair()
+    sim.root_pos = sim.root_pos + torch.tensor([0.1, 0.0, 0.0])
+    sim.root_lin_vel = sim.root_lin_vel + torch.tensor([0.0, 0.0, 1.0])
+    torch.testing.assert_close(rewards.root_reward(sim, ref), torch.full((4,), math.exp(-5 * (0.01 + 0.01))))
+
+
+def test_total_is_normalized_weighted_sum():
+    sim, ref = pair()
+    sim = rotate_joint(sim, "chest", 0.3)
+    total, terms = terms_of(PAPER, sim, ref)
+    torch.testing.assert_close(total, 0.65 * terms["pose"] + 0.35)
+    # The port's weights: com off, the rest divided by 0.9.
+    port = OmegaConf.merge(RELEASE, {"terms": {"com": {"weight": 0.0}}})
+    total, terms = terms_of(port, sim, ref)
+    assert "com" not in terms
+    torch.testing.assert_close(total, (0.5 * terms["pose"] + 0.4) / 0.9)
+    total_same, _ = terms_of(port, ref, ref)
+    torch.testing.assert_close(total_same, torch.ones(4), atol=1e-5, rtol=0)
+
+
+def test_batched_per_env_values():
+    ref = random_state(LAYOUT, n=4, seed=1)
+    sim = ref.clone()
+    angles = torch.tensor([0.0, 0.1, 0.2, 0.3])
+    knee = LAYOUT.hinge_q_idx[LAYOUT.hinge_ids.tolist().index(LAYOUT.index_of("left_knee"))]
+    sim.joint_q[:, knee] += angles
+    sim.body_pos[:, HUMANOID_EE[0], 2] += angles
+    total, terms = imitation_reward(sim, ref, PAPER, LAYOUT, EE)
+    torch.testing.assert_close(terms["pose"], torch.exp(-2 * angles**2))
+    torch.testing.assert_close(terms["end_effector"], torch.exp(-40 * angles**2))
+    torch.testing.assert_close(total, 0.65 * terms["pose"] + 0.15 * terms["end_effector"] + 0.2)
+
+
+def test_config_errors_are_explicit():
+    with pytest.raises(ValueError, match="unknown reward terms"):
+        ImitationReward.from_config({"terms": {"posee": {"weight": 1.0, "scale": 1.0}}}, LAYOUT, EE)
+    with pytest.raises(ValueError, match="unknown options"):
+        ImitationReward.from_config({"terms": {"pose": {"weight": 1.0, "scale": 1.0, "frame": "world"}}}, LAYOUT, EE)
+    bad_names = OmegaConf.merge(RELEASE, {"joint_weights": {"right_wrist": 0.0}})
+    with pytest.raises(ValueError, match="right_wrist"):
+        ImitationReward.from_config(bad_names, LAYOUT, EE)
+    with pytest.raises(ValueError, match="positive weight"):
+        ImitationReward.from_config({"terms": {"pose": {"weight": 0.0, "scale": 1.0}}}, LAYOUT, EE)
+
+
+def test_release_joint_weights_sum_to_one_and_map_by_name():
+    w = RELEASE.joint_weights
+    assert sum(w.values()) == pytest.approx(1.0, abs=1e-5)
+    assert w.right_hip == w.left_hip == pytest.approx(0.5 / 4.8, abs=1e-6)
+
+
+def test_task_mix():
+    r_i, r_g = torch.tensor([1.0, 0.5, 0.0]), torch.tensor([0.0, 1.0, 1.0])
+    torch.testing.assert_close(task_mix(r_i, r_g), torch.tensor([0.7, 0.65, 0.3]))
+    torch.testing.assert_close(task_mix(r_i, r_g, 1.0, 1.0), torch.tensor([0.5, 0.75, 0.5]))
