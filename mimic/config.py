@@ -57,7 +57,7 @@ class PPOCfg:
     num_epochs: int = 5
     num_minibatches: int = 4
     max_grad_norm: Optional[float] = 1.0  # clipped separately for actor and critic; null = no clipping
-    desired_kl: Optional[float] = None  # adaptive actor learning rate (null = fixed actor_lr)
+    desired_kl: Optional[float] = 0.01  # adaptive actor learning rate (null = fixed actor_lr)
     actor_hidden: List[int] = field(default_factory=lambda: [1024, 512])
     critic_hidden: List[int] = field(default_factory=lambda: [1024, 512])
     action_std: float = 0.05

@@ -32,4 +32,5 @@ def test_cuda_matches_cpu(name):
     cpu_t = ActionMap(layout, limits)(a)
     gpu_map = ActionMap(layout, limits, device="cuda")
     torch.testing.assert_close(gpu_map(a.cuda()).cpu(), cpu_t, atol=1e-5, rtol=1e-4)
-    torch.testing.assert_close(gpu_map.targets_to_action(gpu_map(a.cuda())).cpu(), ActionMap(layout, limits).targets_to_action(cpu_t), atol=1e-4, rtol=1e-4)
+    back = gpu_map.targets_to_action(gpu_map(a.cuda())).cpu()
+    torch.testing.assert_close(back, ActionMap(layout, limits).targets_to_action(cpu_t), atol=1e-4, rtol=1e-4)

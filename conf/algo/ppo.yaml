@@ -16,7 +16,7 @@ adam_eps: 1.0e-5
 num_epochs: 5
 num_minibatches: 4  # minibatch = num_envs * steps_per_env / num_minibatches
 max_grad_norm: 1.0  # separately for actor and critic
-desired_kl: null  # e.g. 0.01: halve / grow the actor lr when the approx KL leaves [kl/2, 2 kl]
+desired_kl: 0.01  # adaptive actor lr (rsl_rl): /1.5 when KL > 2x this, x1.5 when < 1/2; null = fixed actor_lr
 actor_hidden: [1024, 512]  # paper
 critic_hidden: [1024, 512]  # paper
 action_std: 0.05  # std of the Gaussian policy, in normalised action units ([-1, 1])

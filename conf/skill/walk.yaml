@@ -1,1 +1,2 @@
-clip: walk
+# The character's own walk clip (conf/character/<name>.yaml, `skills:`).
+name: walk

@@ -80,6 +80,6 @@ class RunLogger:
 def _tb_tag(key: str) -> str:
     if key.startswith("eval_"):
         return f"eval/{key[5:]}"
-    if key.startswith(("loss_", "kl_", "clip_", "explained_", "grad_", "entropy", "action_std", "actor_lr")):
+    if key == "kl" or key.startswith(("loss_", "kl_", "clip_", "explained_", "grad_", "entropy", "action_std", "actor_lr")):
         return f"ppo/{key}"
     return f"train/{key}"

@@ -71,9 +71,16 @@ def compute_advantages(loss: ClipPPOLoss, data: TensorDictBase) -> TensorDictBas
     return loss.value_estimator(data)
 
 
+def kl_estimate(loss_out) -> torch.Tensor:
+    """KL(behaviour || current) per sample averaged, by the non-negative low-variance estimator
+    E[(r - 1) - log r] with r = π/π_old, from the loss outputs (mean_ratio = E[r], kl_approx = E[-log r])."""
+    return loss_out["mean_ratio"] - 1.0 + loss_out["kl_approx"]
+
+
 @dataclass
 class AdaptiveKL:
-    """rsl_rl-style actor learning-rate schedule: shrink the lr when the KL overshoots, grow it when it is small."""
+    """rsl_rl-style actor learning-rate schedule, applied after every minibatch step: divide the lr by ``factor``
+    when the KL exceeds twice the target, multiply it when the KL is below half of it."""
 
     desired_kl: float
     factor: float = 1.5
@@ -108,10 +115,12 @@ class PPOUpdater:
         count = 0
         for _ in range(self.num_epochs):
             perm = torch.randperm(n, device=flat.device)
-            epoch_kl = []
             for start in range(0, n - mb + 1, mb):
                 batch = flat[perm[start : start + mb]]
                 out = self.loss(batch)
+                kl = kl_estimate(out).detach()
+                if self.kl_schedule is not None:  # before the step, as rsl_rl: this step already uses the new lr
+                    self.kl_schedule.step(self.optimizer.param_groups[0], float(kl))
                 total = out["loss_objective"] + out["loss_critic"]
                 if "loss_entropy" in out.keys():
                     total = total + out["loss_entropy"]
@@ -122,6 +131,7 @@ class PPOUpdater:
                 step_metrics = {
                     "loss_policy": out["loss_objective"].detach(),
                     "loss_critic": out["loss_critic"].detach(),
+                    "kl": kl,
                     "kl_approx": out["kl_approx"].detach(),
                     "clip_fraction": out["clip_fraction"].detach(),
                     **grad_norms,
@@ -131,9 +141,6 @@ class PPOUpdater:
                 for key, value in step_metrics.items():
                     sums[key] = sums.get(key, 0.0) + value
                 count += 1
-                epoch_kl.append(step_metrics["kl_approx"])
-            if self.kl_schedule is not None:
-                self.kl_schedule.step(self.optimizer.param_groups[0], float(torch.stack(epoch_kl).mean()))
         metrics = {key: float(value) / count for key, value in sums.items()}
         # Of the critic before this update (the values the estimator used): how well it predicted these returns.
         metrics["explained_variance"] = float(explained_variance(flat["value_target"], flat["state_value"]))

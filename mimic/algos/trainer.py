@@ -143,7 +143,8 @@ class Trainer:
 
     # ----------------------------------------------------------------------------------------------- state
     def state_dict(self) -> dict:
-        env_state = self.env.get_resume_state() if hasattr(self.env, "get_resume_state") else None
+        get_state = getattr(self.env, "get_resume_state", None)
+        env_state = get_state() if callable(get_state) else None
         return {
             "iteration": self.iteration,
             "samples": self.samples,
@@ -170,7 +171,7 @@ class Trainer:
         self.iteration = int(state["iteration"])
         self.samples = int(state["samples"])
         self.wall_time = float(state["wall_time"])
-        if state.get("env_state") is not None and hasattr(self.env, "set_resume_state"):
+        if state.get("env_state") is not None and callable(getattr(self.env, "set_resume_state", None)):
             self.env.set_resume_state(state["env_state"])
             carrier = TensorDict(state["collector_carrier"], batch_size=self.env.batch_size).to(self.device)
             self.collector._carrier.update(carrier, inplace=True)
@@ -307,7 +308,7 @@ class Trainer:
     def _summary_line(self, m: dict) -> str:
         parts = [f"it {m['iteration']}", f"samples {m['samples']}", f"{m['samples_per_s']:.0f}/s",
                  f"reward {m['reward_mean']:.4f}", f"ep_len {m['episode_length_mean']:.1f}",
-                 f"ET {m['terminated_fraction']:.2f}", f"kl {m['kl_approx']:.4f}",
+                 f"ET {m['terminated_fraction']:.2f}", f"kl {m['kl']:.4f}",
                  f"clip {m['clip_fraction']:.3f}", f"EV {m['explained_variance']:.3f}"]
         if "eval_nr" in m:
             parts.append(f"NR {m['eval_nr']:.3f}")

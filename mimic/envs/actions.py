@@ -59,6 +59,17 @@ class ActionMap:
         self.low = -torch.ones(self.action_dim, device=device)
         self.high = torch.ones(self.action_dim, device=device)
 
+    @staticmethod
+    def from_types(
+        types: Sequence[str],
+        limits: torch.Tensor | Sequence[Sequence[float]],
+        names: Sequence[str] | None = None,
+        axis_offset: Sequence[float] = (0.0, 0.0, 0.2),
+        device=None,
+    ) -> "ActionMap":
+        """From per-joint types ("ball" / "hinge", MJCF order) and [lo, hi] limits, as a character YAML gives them."""
+        return ActionMap(JointLayout.from_types(types, names, device=device), limits, axis_offset, device)
+
     def physical_bounds(self) -> tuple[torch.Tensor, torch.Tensor]:
         """[A] bounds in physical units (rad for angles, raw axis components for the axes), for reference."""
         lo, hi = self.action_to_physical(self.low), self.action_to_physical(self.high)

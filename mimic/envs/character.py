@@ -25,27 +25,9 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from mimic import ASSETS_DIR, CONF_DIR, PROJECT_ROOT
+from mimic.motion.clip import CLIP_LAYOUTS
 
 CHARACTER_CONF_DIR = CONF_DIR / "character"
-
-# Joint columns of each clip format, in file order, with their kind (a quaternion or a scalar angle).
-# humanoid3d: DeepMimic's 44-column frames (dt, root pos, root quat, then these joints).
-CLIP_LAYOUTS: dict[str, tuple[tuple[str, str], ...]] = {
-    "humanoid3d": (
-        ("chest", "ball"),
-        ("neck", "ball"),
-        ("right_hip", "ball"),
-        ("right_knee", "hinge"),
-        ("right_ankle", "ball"),
-        ("right_shoulder", "ball"),
-        ("right_elbow", "hinge"),
-        ("left_hip", "ball"),
-        ("left_knee", "hinge"),
-        ("left_ankle", "ball"),
-        ("left_shoulder", "ball"),
-        ("left_elbow", "hinge"),
-    ),
-}
 
 JOINT_COORDS = {"free": 7, "ball": 4, "hinge": 1, "fixed": 0}
 JOINT_DOFS = {"free": 6, "ball": 3, "hinge": 1, "fixed": 0}
@@ -369,7 +351,7 @@ def _body_ids(bodies, key: str, structure: MjcfStructure, label: str) -> tuple[i
 
 def _clip_joint_map(clip_joints: Mapping, layout: str, joint_names: tuple[str, ...],
                     joint_types: tuple[str, ...], label: str) -> dict[str, int]:
-    layout_kinds = dict(CLIP_LAYOUTS[layout])
+    layout_kinds = dict(CLIP_LAYOUTS[layout].joints)
     mapping = {}
     for clip_joint, joint in clip_joints.items():
         if clip_joint not in layout_kinds:

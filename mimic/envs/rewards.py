@@ -294,7 +294,9 @@ class ImitationReward:
         self, sim: CharacterState, ref: CharacterState, sim_ground_height: torch.Tensor | float = 0.0
     ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """(total [N] in [0, 1], {term name: its reward exp(-scale*err) [N], before weighting})."""
-        terms = {name: exp_reward(fn(sim, ref, sim_ground_height), self.scales[name]) for name, fn in self.errors.items()}
+        terms = {
+            name: exp_reward(fn(sim, ref, sim_ground_height), self.scales[name]) for name, fn in self.errors.items()
+        }
         total = sum(self.weights[name] * r for name, r in terms.items())
         return total, terms
 

@@ -153,8 +153,9 @@ class _OneWorldShard:
         warnings = self._reset_warning_count()
         if warnings != self._warnings:
             # MuJoCo replaced every character of this world by the model's initial pose: none of these
-            # episodes continues, so report them as broken for the env to reset.
+            # episodes continues, so report them as broken for the env to reset. The reset also zeroed ctrl.
             self._warnings = warnings
+            self.targets_dirty = True
             for t in (self.joint_q, self.joint_qd, self.body_q, self.body_qd):
                 t.fill_(float("nan"))
         self._read_contacts()
@@ -165,10 +166,12 @@ class _OneWorldShard:
         n = self.mj_data.ncon
         if n == 0:
             return
-        geom = self.mj_data.contact.geom[:n]
+        contact = self.mj_data.contact
+        geom = contact.geom[:n]
         body0, body1 = self.geom_body[geom[:, 0]], self.geom_body[geom[:, 1]]
-        # Exactly one side on the world body = a ground contact (characters never touch each other).
-        on_ground = (body0 < 0) ^ (body1 < 0)
+        # Exactly one side on the world body = a ground contact (characters never touch each other). MuJoCo
+        # also reports candidates within Newton's contact gap; only those with dist < includemargin act.
+        on_ground = ((body0 < 0) ^ (body1 < 0)) & (contact.dist[:n] < contact.includemargin[:n])
         g = np.where(body0 < 0, geom[:, 1], geom[:, 0])[on_ground]
         self.contact[torch.from_numpy(self.geom_char[g]), torch.from_numpy(self.geom_body[g])] = True
 
@@ -198,11 +201,13 @@ def _ground_contact_kernel(
     nacon: wp.array(dtype=int),
     geom: wp.array(dtype=wp.vec2i),
     worldid: wp.array(dtype=int),
+    dist: wp.array(dtype=float),
+    includemargin: wp.array(dtype=float),
     geom_body: wp.array(dtype=int),
     flags: wp.array2d(dtype=wp.bool),
 ):
     c = wp.tid()
-    if c >= nacon[0]:
+    if c >= nacon[0] or dist[c] >= includemargin[c]:  # same rule as the CPU path
         return
     g = geom[c]
     b0 = geom_body[g[0]]
@@ -256,7 +261,8 @@ class _Worlds:
         self.contact_wp.zero_()
         data = self.solver.mjw_data
         wp.launch(_ground_contact_kernel, dim=data.naconmax,
-                  inputs=[data.nacon, data.contact.geom, data.contact.worldid, self.geom_body],
+                  inputs=[data.nacon, data.contact.geom, data.contact.worldid, data.contact.dist,
+                          data.contact.includemargin, self.geom_body],
                   outputs=[self.contact_wp], device=self.model.device)
 
     def set_targets(self, targets: torch.Tensor) -> None:

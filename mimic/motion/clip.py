@@ -28,6 +28,7 @@ __all__ = [
     "ClipFormatError",
     "ClipLayout",
     "HUMANOID3D_LAYOUT",
+    "CLIP_LAYOUTS",
     "MotionClip",
     "available_clips",
     "clip_path",
@@ -121,6 +122,9 @@ HUMANOID3D_LAYOUT = ClipLayout(
     ),
     up_axis="y",
 )
+
+# Clip formats by the name a character's YAML gives as `clip_layout`.
+CLIP_LAYOUTS: dict[str, ClipLayout] = {"humanoid3d": HUMANOID3D_LAYOUT}
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,1 @@
+name: dance_a

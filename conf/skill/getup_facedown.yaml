@@ -1,0 +1,1 @@
+name: getup_facedown

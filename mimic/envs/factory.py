@@ -1,0 +1,66 @@
+"""Build a MimicEnv from a composed Hydra config (``conf/config.yaml``)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from mimic.envs.character import Character, load_character
+from mimic.envs.mimic_env import EnvSettings, MimicEnv
+from mimic.envs.tasks import make_task
+from mimic.motion.clip import CLIP_LAYOUTS, load_clip
+from mimic.motion.library import MotionLibrary
+from mimic.motion.skeleton import Skeleton
+
+
+def _plain(cfg: Any) -> Any:
+    return OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
+
+
+def skill_clips(character: Character, skill: Mapping[str, Any]) -> list[str]:
+    """Clip files of a skill config: ``name`` resolves through the character's own skill table (``skill=walk``
+    means that character's walk); ``clips`` (a list of skill names or clip files) overrides it for multi-clip
+    skills. Anything else is an error that lists the character's skills."""
+    entries = skill.get("clips") or [skill["name"]]
+    files = []
+    for entry in entries:
+        path = Path(str(entry))
+        files.append(str(path) if entry not in character.skills and path.is_file()
+                     else str(character.skill_clip_path(str(entry))))
+    return files
+
+
+def build_library(character: Character, clip_files: list[str], device: str) -> MotionLibrary:
+    layout = CLIP_LAYOUTS[character.clip_layout]
+    clips = [load_clip(path, layout=layout) for path in clip_files]
+    joint_map = {clip_joint: character.joint_names[j] for clip_joint, j in character.clip_joint_map.items()}
+    return MotionLibrary(clips, Skeleton.from_mjcf(character.mjcf_path), joint_map, device=device)
+
+
+def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: bool = False,
+             seed: int | None = None) -> MimicEnv:
+    """The training env of ``cfg`` or, with ``eval_mode``, its evaluation twin: no RSI, every episode from the
+    clip start, episodes as long as the evaluation horizon, ET as configured (so a fall ends the episode)."""
+    env_cfg = _plain(cfg["env"])
+    character = load_character(_plain(cfg["character"]))
+    library = build_library(character, skill_clips(character, _plain(cfg["skill"])), env_cfg["device"])
+    settings = EnvSettings(
+        num_envs=int(num_envs if num_envs is not None else env_cfg["num_envs"]),
+        device=env_cfg["device"],
+        rsi=bool(env_cfg["rsi"]) and not eval_mode,
+        et=bool(env_cfg["et"]),
+        policy_hz=float(env_cfg["policy_hz"]),
+        substeps=int(env_cfg["substeps"]),
+        time_limit_s=float(env_cfg["eval_horizon_s"] if eval_mode else env_cfg["time_limit_s"]),
+        eval_horizon_s=float(env_cfg["eval_horizon_s"]),
+        layout=env_cfg["layout"],
+        shard_size=int(env_cfg["shard_size"]),
+        seed=int(seed if seed is not None else cfg.get("seed", 0)),
+    )
+    task_cfg = _plain(cfg.get("task")) or {"name": "none"}
+    task = make_task(task_cfg, character, settings)
+    weights = (float(task_cfg.get("imitation_weight", 0.7)), float(task_cfg.get("task_weight", 0.3)))
+    return MimicEnv(character, library, _plain(cfg["reward"]), settings, task=task, task_weights=weights)

@@ -1,0 +1,220 @@
+"""MimicEnv: N physics characters tracking reference clips, as a batched TorchRL ``EnvBase``.
+
+One policy step (30 Hz by default): action -> PD targets -> ``substeps`` physics steps -> observation, imitation
+(and task) reward, termination flags. Episodes start at a uniformly random time of a random clip with the
+reference pose and velocities (Reference State Initialization, ``rsi``) or at the clip start; they end on a fall
+(Early Termination, ``et``: a fall body touches the ground -> ``terminated``), at the time limit or at the end of a
+non-looping clip (-> ``truncated``), or when the physics of that env blows up (-> ``terminated`` with
+``sim_failure`` set; the env is reset on its own and counted in ``sim_failures``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDict
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from mimic.envs.actions import ActionMap
+from mimic.envs.character import Character
+from mimic.envs.joint_layout import JointLayout
+from mimic.envs.observations import mimic_observation, mimic_observation_dim
+from mimic.envs.rewards import ImitationReward, task_mix
+from mimic.envs.sim import Simulator
+from mimic.envs.tasks.base import Task
+from mimic.motion.library import MotionLibrary
+from mimic.motion.state import CharacterState
+
+
+@dataclass(frozen=True)
+class EnvSettings:
+    """Everything about an episode that is not the character, the clips or the task."""
+
+    num_envs: int
+    device: str = "cpu"
+    rsi: bool = True
+    et: bool = True
+    policy_hz: float = 30.0
+    substeps: int = 8
+    time_limit_s: float = 20.0
+    eval_horizon_s: float = 10.0  # evaluation episode length for looping clips
+    layout: str = "auto"
+    shard_size: int = 32
+    max_body_speed: float = 100.0  # m/s; faster than this is a physics failure, not motion
+    seed: int = 0
+
+
+class MimicEnv(EnvBase):
+    """Batched DeepMimic environment (batch_size ``[num_envs]``)."""
+
+    batch_locked = True
+
+    def __init__(
+        self,
+        character: Character,
+        library: MotionLibrary,
+        reward_cfg,
+        settings: EnvSettings,
+        task: Task | None = None,
+        task_weights: tuple[float, float] = (0.7, 0.3),
+    ):
+        device = torch.device(settings.device)
+        n = settings.num_envs
+        super().__init__(device=device, batch_size=torch.Size([n]))
+        if library.device != device:
+            raise ValueError(f"the motion library lives on {library.device}, the env on {device}")
+        self.character, self.library, self.settings, self.task = character, library, settings, task
+        self.task_weights = task_weights
+        self.sim = Simulator(
+            str(character.mjcf_path), n, device=str(device), sim_dt=1.0 / (settings.policy_hz * settings.substeps),
+            substeps=settings.substeps, kp=character.kp, kd=character.kd, torque_limit=character.torque_limit,
+            layout=settings.layout, shard_size=settings.shard_size,
+            contact_bodies=list(character.fall_contact_body_ids),
+        )
+        self.layout = JointLayout.from_types(character.joint_types, character.joint_names, device=device)
+        self.action_map = ActionMap(self.layout, character.joint_limits, device=device)
+        self.imitation_reward = ImitationReward.from_config(
+            reward_cfg, self.layout, torch.tensor(character.end_effector_ids), device=device
+        )
+        self.policy_dt = 1.0 / settings.policy_hz
+        self.max_steps = int(round(settings.time_limit_s * settings.policy_hz))
+        self.max_step_reward = 1.0  # imitation and task weights are normalized so a perfect step scores 1
+
+        # Per-env episode bookkeeping.
+        self.clip_ids = torch.zeros(n, dtype=torch.long, device=device)
+        self.start_time = torch.zeros(n, dtype=torch.float64, device=device)
+        self.step_count = torch.zeros(n, dtype=torch.long, device=device)
+        self.sim_failures = 0  # total envs reset because their physics blew up
+        self.rng = torch.Generator(device=device)
+        self.rng.manual_seed(settings.seed)
+
+        obs_dim = mimic_observation_dim(character.num_bodies) + (task.goal_dim if task is not None else 0)
+        self.observation_spec = Composite(
+            observation=Unbounded((n, obs_dim), device=device),
+            fell=Categorical(2, (n, 1), dtype=torch.bool, device=device),
+            sim_failure=Categorical(2, (n, 1), dtype=torch.bool, device=device),
+            shape=(n,),
+            device=device,
+        )
+        self.action_spec = Bounded(-1.0, 1.0, (n, self.action_map.action_dim), device=device)
+        self.reward_spec = Unbounded((n, 1), device=device)
+        self.done_spec = Composite(
+            done=Categorical(2, (n, 1), dtype=torch.bool, device=device),
+            terminated=Categorical(2, (n, 1), dtype=torch.bool, device=device),
+            truncated=Categorical(2, (n, 1), dtype=torch.bool, device=device),
+            shape=(n,),
+            device=device,
+        )
+
+    # ------------------------------------------------------------------ episode clock
+    @property
+    def motion_time(self) -> torch.Tensor:
+        """[N] float64 time in the clip of each env."""
+        return self.start_time + self.step_count.double() * self.policy_dt
+
+    @property
+    def eval_horizon_steps(self) -> int:
+        """Steps of a full evaluation episode from the clip start: the clip for non-looping clips,
+        ``eval_horizon_s`` for looping ones (never past the time limit)."""
+        loop = bool(self.library.loop.all())
+        horizon_s = self.settings.eval_horizon_s if loop else float(self.library.durations.max())
+        return min(self.max_steps, int(math.floor(horizon_s * self.settings.policy_hz + 1e-9)))
+
+    def reference_state(self) -> CharacterState:
+        """The reference motion at every env's current time."""
+        return self.library.sample(self.clip_ids, self.motion_time)
+
+    # ------------------------------------------------------------------ TorchRL hooks
+    def _set_seed(self, seed: int | None):
+        self.rng.manual_seed(int(seed) if seed is not None else 0)
+
+    def _reset(self, tensordict: TensorDict | None = None, **kwargs) -> TensorDict:
+        n = self.batch_size[0]
+        if tensordict is not None and "_reset" in tensordict.keys():
+            mask = tensordict["_reset"].reshape(n)
+        else:
+            mask = torch.ones(n, dtype=torch.bool, device=self.device)
+        self._reset_envs(mask.nonzero().squeeze(-1))
+        state = self.sim.get_state()
+        false = torch.zeros(n, 1, dtype=torch.bool, device=self.device)
+        return TensorDict(
+            observation=self._observe(state),
+            fell=false.clone(),
+            sim_failure=false.clone(),
+            done=false.clone(),
+            terminated=false.clone(),
+            truncated=false.clone(),
+            batch_size=self.batch_size,
+            device=self.device,
+        )
+
+    def _reset_envs(self, env_ids: torch.Tensor) -> None:
+        k = env_ids.numel()
+        if k == 0:
+            return
+        lib = self.library
+        clips = torch.randint(0, lib.num_clips, (k,), generator=self.rng, device=self.device)
+        if self.settings.rsi:
+            u = torch.rand(k, generator=self.rng, device=self.device, dtype=torch.float64)
+            start = u * lib.durations[clips]
+        else:
+            start = torch.zeros(k, dtype=torch.float64, device=self.device)
+        self.clip_ids[env_ids] = clips
+        self.start_time[env_ids] = start
+        self.step_count[env_ids] = 0
+        ref = lib.sample(clips, start)
+        # Both starts copy the reference pose *and* velocities; without RSI the time is always the clip start.
+        self.sim.reset_envs(env_ids, ref.joint_q, ref.joint_qd)
+        if self.task is not None:
+            self.task.reset(env_ids, ref, self.rng)
+
+    def _step(self, tensordict: TensorDict) -> TensorDict:
+        action = tensordict["action"].clamp(-1.0, 1.0)
+        self.sim.set_targets(self.action_map.action_to_targets(action))
+        self.sim.step()
+        self.step_count += 1
+        state = self.sim.get_state()
+        ref = self.reference_state()
+
+        failed = ~state.is_finite() | (state.body_lin_vel.norm(dim=-1).amax(-1) > self.settings.max_body_speed)
+        reward, _ = self.imitation_reward(state, ref)
+        if self.task is not None:
+            reward = task_mix(reward, self.task.reward(state), *self.task_weights)
+        contacts = self.sim.ground_contacts()
+        fell = contacts.any(-1) if self.settings.et else torch.zeros_like(failed)
+        clip_over = ~self.library.loop[self.clip_ids] & (self.motion_time >= self.library.durations[self.clip_ids] - 1e-9)
+        truncated = (self.step_count >= self.max_steps) | clip_over
+        terminated = fell | failed
+        truncated = truncated & ~terminated
+        obs = self._observe(state)
+        if bool(failed.any()):
+            # A blown-up env gets no reward and a finite terminal observation; it is restarted right away so the
+            # broken physics never reaches the next step, whatever the caller does with the done flag.
+            bad = failed.nonzero().squeeze(-1)
+            self.sim_failures += int(bad.numel())
+            reward = torch.where(failed, torch.zeros_like(reward), reward)
+            obs = torch.where(failed[:, None], torch.zeros_like(obs), obs)
+            self._reset_envs(bad)
+        if self.task is not None:
+            self.task.step(state, self.rng)
+        return TensorDict(
+            observation=obs,
+            reward=reward.unsqueeze(-1),
+            fell=fell.unsqueeze(-1),
+            sim_failure=failed.unsqueeze(-1),
+            done=(terminated | truncated).unsqueeze(-1),
+            terminated=terminated.unsqueeze(-1),
+            truncated=truncated.unsqueeze(-1),
+            batch_size=self.batch_size,
+            device=self.device,
+        )
+
+    def _observe(self, state: CharacterState) -> torch.Tensor:
+        phase = self.library.phase(self.clip_ids, self.motion_time)
+        obs = mimic_observation(state, phase)
+        if self.task is not None:
+            obs = torch.cat([obs, self.task.observe(state)], dim=-1)
+        return obs

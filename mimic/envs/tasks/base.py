@@ -1,0 +1,26 @@
+"""The interface a task (target heading, strike, ...) offers MimicEnv: goal observations, a task reward mixed
+with the imitation reward as w_I r_I + w_G r_G, and its own per-env reset and per-step update."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import torch
+
+from mimic.motion.state import CharacterState
+
+
+class Task(Protocol):
+    goal_dim: int  # features appended to the observation
+
+    def reset(self, env_ids: torch.Tensor, ref: CharacterState, rng: torch.Generator) -> None:
+        """New goals for envs ``env_ids``, which start in reference state ``ref`` (rows match env_ids)."""
+
+    def observe(self, state: CharacterState) -> torch.Tensor:
+        """[N, goal_dim] goal in the character's heading frame."""
+
+    def reward(self, state: CharacterState) -> torch.Tensor:
+        """[N] task reward r_G in [0, 1]."""
+
+    def step(self, state: CharacterState, rng: torch.Generator) -> None:
+        """Advance goal dynamics by one policy step (e.g. change the heading at random times)."""
