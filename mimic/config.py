@@ -51,7 +51,9 @@ class PPOCfg:
     critic_coeff: float = 1.0
     loss_critic_type: str = "l2"
     normalize_advantage: bool = True
-    actor_lr: float = 1e-4
+    actor_lr: float = 1e-5  # start value when desired_kl adapts it
+    actor_lr_min: float = 1e-7
+    actor_lr_max: float = 1e-3
     critic_lr: float = 1e-3
     adam_eps: float = 1e-5
     num_epochs: int = 5

@@ -38,10 +38,10 @@ GHOST_OFFSET = (0.0, 1.0, 0.0)  # m, world frame
 CAMERA_AZIMUTH = 135.0  # deg
 CAMERA_ELEVATION = -15.0  # deg, looking down
 CAMERA_FOVY = 45.0  # deg, MuJoCo's default
-CAMERA_DISTANCE_PER_HEIGHT = 3.0  # camera distance in character heights: the character fills ~45% of the frame
+CAMERA_DISTANCE_PER_HEIGHT = 3.0  # in character heights: a standing character fills ~40% of the frame height
 
 CHARACTER_RGBA = (0.86, 0.52, 0.24, 1.0)
-GHOST_RGBA = (0.32, 0.58, 0.95, 0.35)
+GHOST_RGBA = (0.32, 0.58, 0.95, 0.3)
 
 
 class RenderBackendUnavailable(RuntimeError):
@@ -148,7 +148,8 @@ class MujocoScene:
         character = self._copy(mujoco, mjcf_path, CHARACTER_RGBA)
         # A light that rides above the character keeps its shadow in the shadow map however far it walks.
         character.worldbody.first_body().add_light(
-            name="key", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM, pos=[1.5, -1.5, 4.0],
+            name="key", type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+            pos=[1.5, -1.5, 4.0],
             dir=[-0.35, 0.35, -1.0], castshadow=True, diffuse=[0.55, 0.55, 0.55],
         )
         spec.attach(character, prefix="character/", frame=spec.worldbody.add_frame())
@@ -356,7 +357,6 @@ class _MatplotlibPainter:
         half_h = camera.distance * math.tan(math.radians(camera.fovy) / 2)
         ax.set_xlim(-half_h * width / height, half_h * width / height)
         ax.set_ylim(-half_h, half_h)
-        self._ax = ax
         self._forward, self._right, self._up = camera.basis()
         pt_per_m = height / (2 * half_h) * 72.0 / dpi  # line widths and marker sizes are in points
 
@@ -390,13 +390,12 @@ class _MatplotlibPainter:
         self._layers = [figure_layers(CHARACTER_RGBA, 4)]
         if ghost:
             self._layers.insert(0, figure_layers(GHOST_RGBA, 3))  # behind the character
-        self._camera = camera
 
     def _project(self, points: np.ndarray, lookat: np.ndarray) -> np.ndarray:
         rel = points - lookat
         return np.stack([rel @ self._right, rel @ self._up], -1)
 
-    def figure_points(self, joint_q: torch.Tensor) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def figure_points(self, joint_q: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
         """For frames [T, num_coords]: bone segments [T, S, 2, 3] (parent-child bones then leaf stubs), leaf
         markers [T, L, 3]."""
         pos, rot = self.skeleton.forward_kinematics(joint_q)
@@ -412,6 +411,7 @@ class _MatplotlibPainter:
         self._points.append(self.figure_points(joint_q))
 
     def draw(self, joint_q, ghost_joint_q, camera: TrackingCamera, t: int) -> np.ndarray:
+        # The poses of frame t were put through FK, all frames at once, by prepare(); joint_q is not re-read.
         lookat = camera.lookat[t]
         span = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * _GRID_HALF_SPAN
         ground = np.concatenate([np.floor(lookat[:2]) + span, np.zeros((4, 1))], 1)
@@ -453,8 +453,9 @@ def _as_frames(joint_q, skeleton: Skeleton, what: str) -> torch.Tensor:
     q = torch.as_tensor(joint_q).detach().to("cpu", torch.float32)
     if q.ndim != 2 or q.shape[1] != skeleton.num_coords or q.shape[0] == 0:
         raise ValueError(f"{what}: expected [T >= 1, {skeleton.num_coords}] joint coordinates, got {tuple(q.shape)}")
-    if not torch.isfinite(q).all():
-        raise ValueError(f"{what}: non-finite joint coordinates in frame {int((~torch.isfinite(q)).any(1).nonzero()[0])}")
+    bad_frames = (~torch.isfinite(q)).any(1).nonzero()
+    if len(bad_frames):
+        raise ValueError(f"{what}: non-finite joint coordinates in frame {int(bad_frames[0])}")
     return q
 
 

@@ -2,7 +2,7 @@
 
 Every number below is the y-up value of /work/shared/notes/deepmimic_data.md section 2 (pybullet's
 ``humanoid.urdf`` at ``globalScaling=0.25``), so the XML can be audited against the notes line by line.
-The script only converts axes, computes solid-body inertias and formats XML.
+The script only converts axes; ``mimic.motion.mjcf_builder`` computes the solid-body inertias and writes the XML.
 
 Conventions of the output:
 * y-up -> z-up by (x, y, z) -> (x, -z, y): forward +x, up +z, the character's right is -y.
@@ -20,17 +20,18 @@ Usage: python scripts/make_humanoid_mjcf.py [--out assets/characters/humanoid.xm
 from __future__ import annotations
 
 import argparse
-import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
-from xml.dom import minidom
 from xml.etree import ElementTree as ET
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(PROJECT_ROOT))  # run as a plain script from anywhere: mimic is importable from the tree
+
+from mimic.motion.mjcf_builder import Body, Geom, build_mjcf, box, capsule, sphere, write_mjcf  # noqa: E402
+
 DEFAULT_OUT = PROJECT_ROOT / "assets" / "characters" / "humanoid.xml"
 
-FRICTION = (0.9, 0.005, 0.0001)  # sliding 0.9 as the pybullet port; MuJoCo's default torsional/rolling terms
-CONTYPE, CONAFFINITY = 2, 1
 HINGE_AXIS_YUP = (0.0, 0.0, 1.0)  # DeepMimic's revolute joints turn about local z
 
 
@@ -89,87 +90,44 @@ def yup_to_zup(v: tuple[float, float, float]) -> tuple[float, float, float]:
     return (x, -z, y)
 
 
-def sphere_inertia(mass: float, r: float) -> tuple[float, float, float]:
-    i = 0.4 * mass * r * r
-    return (i, i, i)
-
-
-def capsule_inertia(mass: float, r: float, length: float) -> tuple[float, float, float]:
-    """Solid capsule along z: a cylinder of ``length`` plus two hemispheres of radius r, uniform density."""
-    h = 0.5 * length
-    v_cyl = math.pi * r * r * length
-    v_sph = 4.0 / 3.0 * math.pi * r**3
-    m_cyl = mass * v_cyl / (v_cyl + v_sph)
-    m_sph = mass - m_cyl
-    axial = 0.5 * m_cyl * r * r + 0.4 * m_sph * r * r
-    # Hemisphere pair about the capsule centre: own inertia 83/320 m r^2 plus parallel axis at h + 3r/8,
-    # which sums to m (0.4 r^2 + h^2 + 0.75 h r).
-    transverse = m_cyl * (r * r / 4.0 + length * length / 12.0) + m_sph * (0.4 * r * r + h * h + 0.75 * h * r)
-    return (transverse, transverse, axial)
-
-
-def box_inertia(mass: float, sx: float, sy: float, sz: float) -> tuple[float, float, float]:
-    """Solid box with full side lengths sx, sy, sz."""
-    k = mass / 12.0
-    return (k * (sy * sy + sz * sz), k * (sx * sx + sz * sz), k * (sx * sx + sy * sy))
-
-
-def zup_shape(link: Link) -> tuple[str, tuple[float, ...], tuple[float, float, float]]:
-    """(MJCF geom type, MJCF size, diagonal inertia about the COM in the z-up body frame)."""
+def zup_geom(link: Link) -> Geom:
+    """The link's collision shape as a z-up geom carrying the link's mass."""
+    com = yup_to_zup(link.com)
     if link.shape == "sphere":
         (r,) = link.dims
-        return "sphere", (r,), sphere_inertia(link.mass, r)
+        return sphere(r, link.mass, com)
     if link.shape == "capsule":
         # The bone runs along y-up y, which is z-up z: MuJoCo's default capsule axis, so no geom rotation.
         r, length = link.dims
-        return "capsule", (r, 0.5 * length), capsule_inertia(link.mass, r, length)
+        return capsule(r, length, link.mass, com)
     if link.shape == "box":
-        sx, sy, sz = link.dims  # y-up full sizes -> z-up full sizes (x, z, y); MJCF wants half sizes
-        full = (sx, sz, sy)
-        return "box", tuple(0.5 * s for s in full), box_inertia(link.mass, *full)
+        sx, sy, sz = link.dims  # y-up full sizes -> z-up full sizes (x, z, y)
+        return box((sx, sz, sy), link.mass, com)
     raise ValueError(f"unknown shape {link.shape!r} for link {link.name!r}")
-
-
-def _fmt(values) -> str:
-    return " ".join(f"{v:.9g}" if v != 0 else "0" for v in values)
 
 
 def foot_sole_depth() -> float:
     """Depth of the ankle box bottom below the root origin in the T-pose (z-up), to stand the model on z=0."""
     by_name = {link.name: link for link in LINKS}
     link, z = by_name["right_ankle"], 0.0
-    _, half, _ = zup_shape(link)
-    z += yup_to_zup(link.com)[2] - half[2]
+    z += yup_to_zup(link.com)[2] - zup_geom(link).size[2]
     while link.parent is not None:
         z += yup_to_zup(link.offset)[2]
         link = by_name[link.parent]
     return -z
 
 
+def zup_bodies() -> list[Body]:
+    return [
+        Body(link.name, link.parent, link.joint, yup_to_zup(link.offset), (zup_geom(link),),
+             hinge_axis=yup_to_zup(HINGE_AXIS_YUP) if link.joint == "hinge" else None,
+             joint_range=link.joint_range)
+        for link in LINKS
+    ]
+
+
 def build_xml() -> ET.Element:
-    mujoco = ET.Element("mujoco", model="humanoid")
-    ET.SubElement(mujoco, "compiler", angle="radian", autolimits="true")
-    world = ET.SubElement(mujoco, "worldbody")
-    elements: dict[str, ET.Element] = {}
-    for link in LINKS:
-        parent_el = world if link.parent is None else elements[link.parent]
-        pos = (0.0, 0.0, foot_sole_depth()) if link.parent is None else yup_to_zup(link.offset)
-        body = ET.SubElement(parent_el, "body", name=link.name, pos=_fmt(pos))
-        elements[link.name] = body
-        if link.joint == "free":
-            ET.SubElement(body, "freejoint", name=link.name)
-        elif link.joint == "ball":
-            ET.SubElement(body, "joint", name=link.name, type="ball", pos="0 0 0")
-        elif link.joint == "hinge":
-            lo, hi = link.joint_range
-            ET.SubElement(body, "joint", name=link.name, type="hinge", pos="0 0 0",
-                          axis=_fmt(yup_to_zup(HINGE_AXIS_YUP)), range=_fmt((lo, hi)))
-        geom_type, size, inertia = zup_shape(link)
-        com = yup_to_zup(link.com)
-        ET.SubElement(body, "inertial", pos=_fmt(com), mass=_fmt((link.mass,)), diaginertia=_fmt(inertia))
-        ET.SubElement(body, "geom", name=f"{link.name}_geom", type=geom_type, size=_fmt(size), pos=_fmt(com),
-                      friction=_fmt(FRICTION), contype=str(CONTYPE), conaffinity=str(CONAFFINITY))
-    return mujoco
+    return build_mjcf("humanoid", zup_bodies(), (0.0, 0.0, foot_sole_depth()))
 
 
 def main() -> None:
@@ -178,10 +136,7 @@ def main() -> None:
     args = parser.parse_args()
     header = ("DeepMimic humanoid3d (pybullet scale 0.25), z-up. Generated by scripts/make_humanoid_mjcf.py "
               "from notes/deepmimic_data.md; edit the script, not this file.")
-    pretty = minidom.parseString(ET.tostring(build_xml())).toprettyxml(indent="  ")
-    body = pretty.split("\n", 1)[1]  # drop minidom's <?xml?> line to put the comment first
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(f"<!-- {header} -->\n{body}")
+    write_mjcf(args.out, build_xml(), header)
     print(f"wrote {args.out} ({len(LINKS)} bodies, {sum(l.mass for l in LINKS):g} kg)")
 
 

@@ -12,7 +12,7 @@ from mimic.algos.evaluate import evaluate
 from mimic.algos.logger import read_metrics
 from mimic.algos.networks import actor_normalizer, build_actor_critic
 from mimic.algos.normalizer import RunningNormalizer
-from mimic.algos.ppo import compute_advantages, explained_variance, make_loss, refresh_log_prob
+from mimic.algos.ppo import AdaptiveKL, compute_advantages, explained_variance, kl_estimate, make_loss, refresh_log_prob
 from mimic.algos.trainer import Trainer
 from mimic.config import Config
 from tests.toy_env import ToyTrackingEnv, make_toy_env
@@ -196,6 +196,25 @@ def test_loss_sees_normalizer_updates_in_place():
     torch.testing.assert_close(td["state_value"], direct)
     out = loss(td.reshape(-1))
     assert abs(float(out["kl_approx"])) < 1e-6  # behaviour log-probs refreshed under the new statistics
+
+
+def test_kl_estimate_and_adaptive_actor_lr():
+    # r = [0.5, 2]: E[r] - 1 - E[log r] = 0.25 - 0 ; matches (r - 1 - log r) averaged
+    r = torch.tensor([0.5, 2.0])
+    out = {"mean_ratio": r.mean(), "kl_approx": (-r.log()).mean()}
+    torch.testing.assert_close(kl_estimate(out), (r - 1 - r.log()).mean())
+    schedule = AdaptiveKL(0.01, factor=2.0, min_lr=1e-6, max_lr=1e-3)
+    group = {"lr": 1e-4}
+    schedule.step(group, 0.03)
+    assert group["lr"] == pytest.approx(5e-5)
+    schedule.step(group, 0.01)  # inside [kl/2, 2 kl]: unchanged
+    assert group["lr"] == pytest.approx(5e-5)
+    for _ in range(20):
+        schedule.step(group, 0.001)
+    assert group["lr"] == pytest.approx(1e-3)
+    for _ in range(30):
+        schedule.step(group, 1.0)
+    assert group["lr"] == pytest.approx(1e-6)
 
 
 def test_explained_variance():

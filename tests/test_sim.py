@@ -333,3 +333,15 @@ def test_layouts_match():
     torch.testing.assert_close(b.body_lin_vel, a.body_lin_vel, atol=1e-3, rtol=0)
     torch.testing.assert_close(b.com_pos, a.com_pos, atol=1e-4, rtol=0)
     assert torch.equal(one.ground_contacts(), worlds.ground_contacts())
+
+
+def test_ctrl_matches_newtons_conversion():
+    """The one_world layout writes MuJoCo's ctrl itself; Newton's own conversion gives the same values."""
+    sim = make(3, shard_size=3)
+    sim.set_targets(random_targets(rest_pose(sim), torch.Generator().manual_seed(1)))
+    sim.step()
+    shard = sim._shards[0]
+    ours = shard.mj_data.ctrl.copy()
+    shard.solver._apply_mjc_control(shard.model, shard.state, shard.control, shard.mj_data)
+    assert abs(ours).max() > 0.1
+    assert abs(shard.mj_data.ctrl - ours).max() < 1e-6

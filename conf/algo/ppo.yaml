@@ -8,15 +8,19 @@ entropy_coeff: 0.0  # the paper uses a fixed exploration std, so no entropy bonu
 critic_coeff: 1.0
 loss_critic_type: l2
 normalize_advantage: true  # per minibatch
-# The paper trains the policy with SGD + momentum 0.9 at 5e-5 and the value function at 1e-2. With Adam
-# (scale-free steps) the usual equivalents are ~1e-4 for the policy and ~1e-3 for the value function.
-actor_lr: 1.0e-4
+# The paper trains the policy with SGD + momentum 0.9 at 5e-5 and the value function at 1e-2. With Adam, steps
+# are scale-free, and with the paper's small fixed std (0.05) the policy is very sensitive: on the humanoid walk
+# one Adam step of 1e-5 moved the policy by KL ~0.025 and one of 1e-4 by KL ~1.3 (measured). So the actor lr is
+# adapted to a KL target (desired_kl, rsl_rl's rule) within [actor_lr_min, actor_lr_max]; actor_lr is its start.
+actor_lr: 1.0e-5
+actor_lr_min: 1.0e-7
+actor_lr_max: 1.0e-3
 critic_lr: 1.0e-3
 adam_eps: 1.0e-5
 num_epochs: 5
 num_minibatches: 4  # minibatch = num_envs * steps_per_env / num_minibatches
 max_grad_norm: 1.0  # separately for actor and critic
-desired_kl: 0.01  # adaptive actor lr (rsl_rl): /1.5 when KL > 2x this, x1.5 when < 1/2; null = fixed actor_lr
+desired_kl: 0.01  # per minibatch: actor lr /1.5 when KL > 2x this, x1.5 when KL < 1/2 of it; null = fixed actor_lr
 actor_hidden: [1024, 512]  # paper
 critic_hidden: [1024, 512]  # paper
 action_std: 0.05  # std of the Gaussian policy, in normalised action units ([-1, 1])

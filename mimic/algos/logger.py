@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+import warnings
 from pathlib import Path
 
 METRICS_FILE = "metrics.csv"
@@ -30,38 +31,46 @@ class RunLogger:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.csv_path = self.run_dir / METRICS_FILE
         self.fields: list[str] = []
-        self.rows: list[dict] = []
         if self.csv_path.exists() and resume_iteration is not None:
             with open(self.csv_path, newline="") as f:
                 reader = csv.DictReader(f)
                 self.fields = list(reader.fieldnames or [])
-                self.rows = [r for r in reader if r.get("iteration") and int(float(r["iteration"])) <= resume_iteration]
-            self._rewrite()
+                rows = [r for r in reader if r.get("iteration") and int(float(r["iteration"])) <= resume_iteration]
+            self._rewrite(rows)
         elif self.csv_path.exists():
             self.csv_path.unlink()
         self.writer = None
         if tensorboard:
-            from torch.utils.tensorboard import SummaryWriter
+            try:
+                from torch.utils.tensorboard import SummaryWriter
+            except ImportError as exc:  # the CSV is the record; TensorBoard is a convenience
+                warnings.warn(f"TensorBoard logging disabled ({exc})", RuntimeWarning, stacklevel=2)
+            else:
+                purge = None if resume_samples is None else int(resume_samples) + 1
+                self.writer = SummaryWriter(str(self.run_dir / TB_DIR), purge_step=purge)
 
-            purge = None if resume_samples is None else int(resume_samples) + 1
-            self.writer = SummaryWriter(str(self.run_dir / TB_DIR), purge_step=purge)
-
-    def _rewrite(self) -> None:
+    def _rewrite(self, rows: list[dict]) -> None:
         tmp = self.csv_path.with_suffix(".csv.tmp")
         with open(tmp, "w", newline="") as f:
             writer = csv.DictWriter(f, fieldnames=self.fields, restval="")
             writer.writeheader()
-            writer.writerows(self.rows)
+            writer.writerows(rows)
         os.replace(tmp, self.csv_path)
+
+    def _read_rows(self) -> list[dict]:
+        if not self.csv_path.exists():
+            return []
+        with open(self.csv_path, newline="") as f:
+            return list(csv.DictReader(f))
 
     def log(self, metrics: dict[str, float], step: int) -> None:
         """Append one row (``metrics`` should hold ``iteration``); ``step`` is TensorBoard's x (samples)."""
         row = {k: v for k, v in metrics.items() if v is not None}
         new = [k for k in row if k not in self.fields]
-        self.rows.append(row)
-        if new:
+        if new:  # rare (first evaluation, say): rewrite the file with the wider header
+            rows = self._read_rows() + [row]
             self.fields.extend(new)
-            self._rewrite()
+            self._rewrite(rows)
         else:
             with open(self.csv_path, "a", newline="") as f:
                 csv.DictWriter(f, fieldnames=self.fields, restval="").writerow(row)

@@ -84,8 +84,8 @@ class AdaptiveKL:
 
     desired_kl: float
     factor: float = 1.5
-    min_lr: float = 1e-6
-    max_lr: float = 1e-2
+    min_lr: float = 1e-7
+    max_lr: float = 1e-3
 
     def step(self, group: dict, kl: float) -> None:
         if kl > 2.0 * self.desired_kl:
@@ -102,7 +102,11 @@ class PPOUpdater:
         self.num_epochs = int(algo_cfg.num_epochs)
         self.num_minibatches = int(algo_cfg.num_minibatches)
         self.max_grad_norm = algo_cfg.max_grad_norm
-        self.kl_schedule = AdaptiveKL(algo_cfg.desired_kl) if algo_cfg.desired_kl else None
+        self.kl_schedule = (
+            AdaptiveKL(algo_cfg.desired_kl, min_lr=algo_cfg.actor_lr_min, max_lr=algo_cfg.actor_lr_max)
+            if algo_cfg.desired_kl
+            else None
+        )
         self._actor_params = [p for p in actor.parameters() if p.requires_grad]
         self._critic_params = [p for p in critic.parameters() if p.requires_grad]
 

@@ -85,6 +85,7 @@ class Trainer:
         self.progress = progress
         resume_state = None
         resumed_dir = None
+        self.resumed_from: Path | None = None
         if cfg.resume:
             ckpt_path, resumed_dir, resume_state = resolve_resume(cfg.resume, map_location="cpu")
             self.resumed_from = ckpt_path
@@ -100,11 +101,12 @@ class Trainer:
         self.run_dir.mkdir(parents=True, exist_ok=True)
 
         seed_everything(int(cfg.seed))
-        t = cfg.train
+        # Decaying states reach denormal floats, which made CPU physics steps ~5x slower (notes/torchrl.md).
+        torch.set_flush_denormal(True)
         self.env = env_fn(num_envs=cfg.env.num_envs, eval_mode=False, seed=int(cfg.seed))
         self.device = self.env.device
         self.num_envs = int(self.env.batch_size.numel())
-        self.steps_per_env = int(t.steps_per_env)
+        self.steps_per_env = int(cfg.train.steps_per_env)
         obs_dim = self.env.observation_spec[OBS_KEY].shape[-1]
         action_dim = self.env.action_spec.shape[-1]
         self.actor, self.critic, self.normalizer = build_actor_critic(

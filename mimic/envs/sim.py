@@ -6,8 +6,8 @@ Two layouts of the same MuJoCo physics (built through Newton's ``SolverMuJoCo`` 
   ``env_spacing`` apart on a grid, and the batch is cut into shards of at most ``shard_size`` characters, one
   Newton model + solver each, because solver start-up grows faster than linearly with the world's size.
   Newton builds the MuJoCo model and converts coordinates, but a policy step runs MuJoCo directly:
-  targets -> ``ctrl`` once (Newton's own conversion), ``mujoco.mj_step(nstep=substeps)``, then MuJoCo ->
-  Newton state once. Stepping through ``SolverMuJoCo.step`` instead costs ~1 ms of Python per *substep* and
+  targets -> ``ctrl`` once (Newton's conversion, redone in torch from Newton's actuator maps),
+  ``mujoco.mj_step(nstep=substeps)``, then MuJoCo -> Newton state once (Newton's converter and FK). Stepping through ``SolverMuJoCo.step`` instead costs ~1 ms of Python per *substep* and
   shard. The PD actuators, torque limits and contacts are those Newton compiled, so the physics is the same.
   ``mj_step`` releases the GIL, so ``threads > 1`` steps shards concurrently.
 * ``"worlds"`` (GPU; also runs, slowly, on CPU): MuJoCo-Warp over ``replicate``d separate worlds, the substep
@@ -30,7 +30,7 @@ import torch
 import warp as wp
 
 import newton
-from mimic.motion.rotations import quat_rotate
+from mimic.motion.rotations import quat_normalize, quat_rotate, quat_to_rotvec
 from mimic.motion.state import CharacterState
 
 wp.config.quiet = True
@@ -98,6 +98,50 @@ def _local_body_of_mj_body(solver, bodies_per_char: int) -> tuple[np.ndarray, np
     return char, local
 
 
+class _CtrlMap:
+    """Targets -> MuJoCo ``ctrl`` for a batch of characters, read off the maps Newton built for one character.
+
+    Newton's own conversion (``SolverMuJoCo._apply_mjc_control``) costs ~1 ms of kernel launches and copies per
+    call and shard on CPU; this is the same arithmetic as a few batched torch ops for all N. Hinge: ctrl = target
+    angle. Ball: the rotation vector of the target quaternion rotated by the joint's child anchor, one component
+    per actuator (3 actuators per ball). tests/test_sim.py compares it with Newton's conversion.
+    """
+
+    def __init__(self, solver, model, count: int, coords: int):
+        source = solver.mjc_actuator_ctrl_source.numpy()
+        dof = solver.mjc_actuator_to_newton_idx.numpy()
+        dof_ref = getattr(getattr(model, "mujoco", None), "dof_ref", None)
+        if (source != 0).any() or (dof < 0).any() or (dof_ref is not None and dof_ref.numpy().any()):
+            raise ValueError("only joint-target position actuators without dof_ref are supported")
+        target = solver.mjc_actuator_to_newton_target_q_idx.numpy().astype(np.int64)
+        axis = solver.mjc_actuator_to_target_q_axis_idx.numpy().astype(np.int64)
+        ball_joint = solver.mjc_actuator_to_newton_ball_jnt.numpy().astype(np.int64)
+        per_char = len(target) // count
+        # Actuators come character by character, each character's like the first one's.
+        local = target[:per_char]
+        expected = (np.arange(len(target)) // per_char) * coords + np.tile(local, count)
+        if len(target) != per_char * count or not np.array_equal(target, expected):
+            raise ValueError("MuJoCo actuators are not laid out character by character")
+        local = torch.from_numpy(local - ROOT_COORDS)  # index into the targets without the root
+        axis = torch.from_numpy(axis[:per_char])
+        is_ball = axis >= 0
+        self.hinge_act, self.hinge_src = torch.nonzero(~is_ball).flatten(), local[~is_ball]
+        self.ball_act, self.ball_axis = torch.nonzero(is_ball).flatten(), axis[is_ball]
+        self.ball_src = local[is_ball, None] + torch.arange(4)
+        anchors = wp.to_torch(model.joint_X_c)[:, 3:7]
+        self.ball_anchor = anchors[torch.from_numpy(ball_joint[:per_char])[is_ball]].clone()
+        self.per_char = per_char
+
+    def __call__(self, targets: torch.Tensor) -> torch.Tensor:
+        """[n, coords - 7] targets -> [n, actuators per character] float64 ctrl."""
+        ctrl = torch.empty(len(targets), self.per_char, dtype=torch.float64)
+        ctrl[:, self.hinge_act] = targets[:, self.hinge_src].double()
+        rotvec = quat_rotate(self.ball_anchor, quat_to_rotvec(quat_normalize(targets[:, self.ball_src])))
+        ctrl[:, self.ball_act] = rotvec.gather(2, self.ball_axis[None, :, None].expand(len(targets), -1, 1))[
+            ..., 0].double()
+        return ctrl
+
+
 class _OneWorldShard:
     """Up to ``shard_size`` characters in one MuJoCo C world, built through Newton."""
 
@@ -126,15 +170,17 @@ class _OneWorldShard:
         self.geom_char = char[self.mj_model.geom_bodyid]
         self.geom_body = local[self.mj_model.geom_bodyid]
         self.contact = torch.zeros(count, bodies, dtype=torch.bool)
-        self.targets_dirty = True
+        self.ctrl_map = _CtrlMap(self.solver, self.model, count, coords)
+        self.ctrl = torch.from_numpy(self.mj_data.ctrl).view(count, -1)  # MuJoCo's own buffer (float64)
         self._warnings = self._reset_warning_count()
 
     def _reset_warning_count(self) -> int:
         return sum(int(self.mj_data.warning[w].number) for w in _MJ_RESET_WARNINGS)
 
-    def set_targets(self, targets: torch.Tensor) -> None:
+    def set_targets(self, targets: torch.Tensor, ctrl: torch.Tensor) -> None:
+        """targets [n, coords - 7]; ctrl [n, actuators per character], their MuJoCo form (see _CtrlMap)."""
         self.target_q[:, ROOT_COORDS:] = targets
-        self.targets_dirty = True
+        self.ctrl.copy_(ctrl)
 
     def physics(self, substeps: int, dt: float) -> None:
         """The GIL-free part: MuJoCo's substeps (targets are constant over a policy step)."""
@@ -142,9 +188,6 @@ class _OneWorldShard:
         mujoco.mj_step(self.mj_model, self.mj_data, nstep=substeps)
 
     def step(self, substeps: int, dt: float) -> None:
-        if self.targets_dirty:
-            self.solver._apply_mjc_control(self.model, self.state, self.control, self.mj_data)
-            self.targets_dirty = False
         self.physics(substeps, dt)
         self.pull()
 
@@ -155,7 +198,7 @@ class _OneWorldShard:
             # MuJoCo replaced every character of this world by the model's initial pose: none of these
             # episodes continues, so report them as broken for the env to reset. The reset also zeroed ctrl.
             self._warnings = warnings
-            self.targets_dirty = True
+            self.ctrl.copy_(self.ctrl_map(self.target_q[:, ROOT_COORDS:]))
             for t in (self.joint_q, self.joint_qd, self.body_q, self.body_qd):
                 t.fill_(float("nan"))
         self._read_contacts()
@@ -338,8 +381,10 @@ class Simulator:
         if self.layout == "worlds":
             self._worlds.set_targets(joint_target_q)
             return
+        targets = joint_target_q.to(torch.float32)
+        ctrl = self._shards[0].ctrl_map(targets)  # every shard's characters are alike
         for shard, start in zip(self._shards, self._shard_start):
-            shard.set_targets(joint_target_q[start : start + shard.count])
+            shard.set_targets(targets[start : start + shard.count], ctrl[start : start + shard.count])
 
     def step(self) -> None:
         """``substeps`` physics steps of ``sim_dt`` with the current targets."""

@@ -7,8 +7,10 @@ from collections.abc import Mapping
 from typing import Any
 
 from mimic.envs.tasks.base import Task
+from mimic.envs.tasks.heading import HeadingTask
 
-_TASKS: dict[str, Any] = {}
+# name -> constructor(cfg, character, settings)
+_TASKS: dict[str, Any] = {"heading": HeadingTask.from_config}
 
 
 def make_task(cfg: Mapping[str, Any], character, settings) -> Task | None:

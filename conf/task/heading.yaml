@@ -1,0 +1,21 @@
+# Target heading (DeepMimic sec. 9): follow a ground direction d* at speed v* while imitating the clip.
+# r = (w_I r_I + w_G r_G) / (w_I + w_G), r_G = exp(-reward_scale * max(0, v* - v_xy . d*)^2).
+# The skill picks the clips, e.g. the walker's straight and turning gaits:
+#   python scripts/train.py task=heading skill=walk
+#   python scripts/train.py task=heading '+skill.clips=[walk_forward,turn_left0,turn_left1,turn_right0,turn_right1]'
+name: heading
+imitation_weight: 0.7  # w_I (paper)
+task_weight: 0.3  # w_G (paper)
+reward_scale: 2.5  # paper
+# v* is drawn uniformly in [speed_min, speed_max] m/s at reset and at every direction change.
+# Measured mean root speeds of the humanoid clips: walk 0.99 m/s, walker/0walk_forward 0.99, turn_left0/1 1.00/0.89,
+# turn_right0/1 0.79/0.85: the range brackets the straight walk so imitation and task do not pull apart.
+speed_min: 0.9
+speed_max: 1.1
+# d* holds for a uniform time in [min, max] s per env, then turns by a uniform angle in +-max_turn_deg
+# (180: the new direction is uniform on the circle).
+change_interval_min_s: 2.0
+change_interval_max_s: 8.0
+max_turn_deg: 90.0
+# At reset d* = reference root heading + uniform(+-reset_heading_range_deg): the clip and the goal agree at first.
+reset_heading_range_deg: 15.0

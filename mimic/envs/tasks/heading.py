@@ -1,0 +1,147 @@
+"""Target heading (DeepMimic sec. 9): move along a desired ground direction d* at a target speed v*.
+
+Task reward  r_G = exp(-scale * max(0, v* - v . d*)^2), with v the root's planar (xy) COM velocity in the world
+frame: falling short of v* along d* is penalized, going faster is not.
+Goal observation (3): [cos, sin] of d*'s angle relative to the character's heading, then v*.
+
+Goal dynamics, per env and batched: at reset d* starts at the reference root's heading plus a uniform offset in
++-``reset_heading_range``, so the clip and the task agree at first; then, after a hold time drawn uniformly in
+[``change_interval_min_s``, ``change_interval_max_s``], d* turns by a uniform angle in +-``max_turn`` (180 deg
+makes the new direction uniform on the circle, independent of the old) and v* is drawn again uniformly in
+[``speed_min``, ``speed_max``]. Every draw comes from the generator the env passes in, and every step draws for all
+envs at once (kept only where a change is due) so the GPU never waits on the host to learn how many changed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import torch
+
+from mimic.motion.rotations import heading_angle
+from mimic.motion.state import CharacterState
+
+__all__ = ["HeadingTask", "heading_reward", "heading_goal_observation", "planar_heading_metrics"]
+
+# Below this planar speed the velocity has no usable direction; the heading error then uses the facing direction.
+_STANDING_SPEED = 1e-6
+
+
+def _direction(angle: torch.Tensor) -> torch.Tensor:
+    """[N, 2] unit ground vectors of yaw angles [N]."""
+    return torch.stack([torch.cos(angle), torch.sin(angle)], dim=-1)
+
+
+def _wrap(angle: torch.Tensor) -> torch.Tensor:
+    """Angles to (-pi, pi]."""
+    return torch.atan2(torch.sin(angle), torch.cos(angle))
+
+
+def heading_reward(root_lin_vel: torch.Tensor, target_angle: torch.Tensor, target_speed: torch.Tensor,
+                   scale: float = 2.5) -> torch.Tensor:
+    """[N] r_G = exp(-scale * max(0, v* - v_xy . d*)^2) for world velocities [N, 3] and world yaw angles [N]."""
+    along = (root_lin_vel[:, :2] * _direction(target_angle).to(root_lin_vel.dtype)).sum(-1)
+    shortfall = (target_speed.to(along.dtype) - along).clamp_min(0.0)
+    return torch.exp(-scale * shortfall.square())
+
+
+def heading_goal_observation(root_rot: torch.Tensor, target_angle: torch.Tensor,
+                             target_speed: torch.Tensor) -> torch.Tensor:
+    """[N, 3] = [cos, sin of (target yaw - character heading), v*]: d* in the heading frame, and the speed."""
+    relative = target_angle.to(root_rot.dtype) - heading_angle(root_rot)
+    return torch.cat([_direction(relative), target_speed.to(root_rot.dtype).unsqueeze(-1)], dim=-1)
+
+
+def planar_heading_metrics(root_lin_vel: torch.Tensor, root_rot: torch.Tensor,
+                           target_angle: torch.Tensor) -> dict[str, torch.Tensor]:
+    """``heading_error_deg`` [N]: unsigned angle in [0, 180] between the planar velocity and d* (the facing
+    direction stands in for a character with no planar velocity); ``speed`` [N]: planar velocity along d*, m/s
+    (negative when moving away from d*)."""
+    v = root_lin_vel[:, :2]
+    d = _direction(target_angle).to(v.dtype)
+    along = (v * d).sum(-1)
+    across = v[:, 0] * d[:, 1] - v[:, 1] * d[:, 0]
+    moving_error = torch.atan2(across.abs(), along)
+    facing_error = _wrap(target_angle.to(v.dtype) - heading_angle(root_rot).to(v.dtype)).abs()
+    standing = v.norm(dim=-1) < _STANDING_SPEED
+    return {"heading_error_deg": torch.rad2deg(torch.where(standing, facing_error, moving_error)), "speed": along}
+
+
+class HeadingTask:
+    """Per-env target direction and speed, on the env's device (see the module docstring)."""
+
+    goal_dim = 3
+    metric_names = ("heading_error_deg", "speed")
+
+    def __init__(self, num_envs: int, device: str | torch.device, policy_hz: float, *, speed_min: float,
+                 speed_max: float, change_interval_min_s: float, change_interval_max_s: float,
+                 max_turn_deg: float, reset_heading_range_deg: float, reward_scale: float = 2.5):
+        if not 0.0 <= speed_min <= speed_max:
+            raise ValueError(f"task: need 0 <= speed_min <= speed_max, got {speed_min}, {speed_max}")
+        if not 0.0 < change_interval_min_s <= change_interval_max_s:
+            raise ValueError("task: need 0 < change_interval_min_s <= change_interval_max_s, got "
+                             f"{change_interval_min_s}, {change_interval_max_s}")
+        if max_turn_deg < 0.0 or reset_heading_range_deg < 0.0 or reward_scale <= 0.0:
+            raise ValueError("task: max_turn_deg and reset_heading_range_deg must be >= 0, reward_scale > 0")
+        self.num_envs, self.device, self.policy_hz = num_envs, torch.device(device), float(policy_hz)
+        self.speed_min, self.speed_max = float(speed_min), float(speed_max)
+        # Hold times in whole policy steps; at least one so a direction always lasts a step.
+        self.interval_min_steps = max(1, int(round(change_interval_min_s * self.policy_hz)))
+        self.interval_max_steps = max(self.interval_min_steps, int(round(change_interval_max_s * self.policy_hz)))
+        self.max_turn = math.radians(max_turn_deg)
+        self.reset_range = math.radians(reset_heading_range_deg)
+        self.reward_scale = float(reward_scale)
+
+        self.target_angle = torch.zeros(num_envs, device=self.device)  # world yaw of d*, (-pi, pi]
+        self.target_speed = torch.full((num_envs,), self.speed_min, device=self.device)  # v*, m/s
+        self.steps_to_change = torch.full((num_envs,), self.interval_max_steps, dtype=torch.long, device=self.device)
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], character, settings) -> "HeadingTask":
+        """From ``conf/task/heading.yaml`` and the env's settings (num_envs, device, policy_hz)."""
+        keys = ("speed_min", "speed_max", "change_interval_min_s", "change_interval_max_s", "max_turn_deg",
+                "reset_heading_range_deg", "reward_scale")
+        missing = [k for k in keys if k not in cfg]
+        if missing:
+            raise ValueError(f"task heading: missing keys {missing}")
+        return cls(settings.num_envs, settings.device, settings.policy_hz, **{k: float(cfg[k]) for k in keys})
+
+    # ------------------------------------------------------------------ sampling
+    def _uniform(self, k: int, low: float, high: float, rng: torch.Generator) -> torch.Tensor:
+        return low + (high - low) * torch.rand(k, generator=rng, device=self.device)
+
+    def _hold_steps(self, k: int, rng: torch.Generator) -> torch.Tensor:
+        return torch.randint(self.interval_min_steps, self.interval_max_steps + 1, (k,), generator=rng,
+                             device=self.device)
+
+    # ------------------------------------------------------------------ Task protocol
+    def reset(self, env_ids: torch.Tensor, ref: CharacterState, rng: torch.Generator) -> None:
+        k = env_ids.numel()
+        if k == 0:
+            return
+        start = heading_angle(ref.root_rot).to(self.target_angle.dtype)
+        offset = self._uniform(k, -self.reset_range, self.reset_range, rng)
+        self.target_angle[env_ids] = _wrap(start + offset)
+        self.target_speed[env_ids] = self._uniform(k, self.speed_min, self.speed_max, rng)
+        self.steps_to_change[env_ids] = self._hold_steps(k, rng)
+
+    def observe(self, state: CharacterState) -> torch.Tensor:
+        return heading_goal_observation(state.root_rot, self.target_angle, self.target_speed)
+
+    def reward(self, state: CharacterState) -> torch.Tensor:
+        return heading_reward(state.root_lin_vel, self.target_angle, self.target_speed, self.reward_scale)
+
+    def step(self, state: CharacterState, rng: torch.Generator) -> None:
+        n = self.num_envs
+        self.steps_to_change -= 1
+        due = self.steps_to_change <= 0
+        turned = _wrap(self.target_angle + self._uniform(n, -self.max_turn, self.max_turn, rng))
+        self.target_angle = torch.where(due, turned, self.target_angle)
+        self.target_speed = torch.where(due, self._uniform(n, self.speed_min, self.speed_max, rng), self.target_speed)
+        self.steps_to_change = torch.where(due, self._hold_steps(n, rng), self.steps_to_change)
+
+    def metrics(self, state: CharacterState) -> dict[str, torch.Tensor]:
+        """Per-env evaluation numbers, each [N] float: see ``planar_heading_metrics``."""
+        return planar_heading_metrics(state.root_lin_vel, state.root_rot, self.target_angle)

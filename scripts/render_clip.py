@@ -1,0 +1,64 @@
+"""Render a character's motion clip, replayed kinematically through the MotionLibrary, to an MP4 (and a GIF).
+
+    python scripts/render_clip.py --character humanoid --skill walk --seconds 4 --out walk.mp4
+    python scripts/render_clip.py --clip path/to/clip.txt --backend matplotlib --gif --out clip.mp4
+
+Looping clips play on past their end with the root carried forward cycle after cycle, as the environments see
+them; non-looping clips hold their last frame.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import torch
+
+from mimic.envs.character import load_character
+from mimic.motion.clip import load_clip
+from mimic.motion.library import MotionLibrary
+from mimic.motion.skeleton import Skeleton
+from mimic.render import BACKENDS, render_video
+
+
+def clip_joint_q(character_name: str, clip: str | None, skill: str, seconds: float, fps: float) -> tuple:
+    """(character, [T, num_coords] joint coordinates of the clip sampled at ``fps`` for ``seconds``)."""
+    character = load_character(character_name)
+    path = clip if clip is not None else character.skill_clip_path(skill)
+    skeleton = Skeleton.from_mjcf(character.mjcf_path)
+    joint_map = {clip_joint: character.body_names[character.joint_body_ids[j]]
+                 for clip_joint, j in character.clip_joint_map.items()}
+    library = MotionLibrary([load_clip(path)], skeleton, joint_map)
+    num_frames = max(1, round(seconds * fps))
+    times = torch.arange(num_frames, dtype=torch.float64) / fps
+    state = library.sample(torch.zeros(num_frames, dtype=torch.long), times)
+    return character, state.joint_q
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--character", default="humanoid")
+    ap.add_argument("--skill", default="walk", help="a skill of the character's config (conf/character/*.yaml)")
+    ap.add_argument("--clip", default=None, help="a clip name or file, instead of --skill")
+    ap.add_argument("--seconds", type=float, default=4.0)
+    ap.add_argument("--fps", type=float, default=30.0)
+    ap.add_argument("--out", default="walk.mp4")
+    ap.add_argument("--backend", default="auto", choices=("auto", *BACKENDS))
+    ap.add_argument("--width", type=int, default=640)
+    ap.add_argument("--height", type=int, default=480)
+    ap.add_argument("--gif", action="store_true", help="also write the frames as a GIF next to --out")
+    args = ap.parse_args()
+
+    character, joint_q = clip_joint_q(args.character, args.clip, args.skill, args.seconds, args.fps)
+    start = time.perf_counter()
+    result = render_video(character.mjcf_path, joint_q, args.out, fps=args.fps, backend=args.backend,
+                          width=args.width, height=args.height, gif=args.gif)
+    elapsed = time.perf_counter() - start
+    print(f"wrote {result.path} ({result.frames} frames, {result.backend}, {elapsed:.1f} s, "
+          f"{1000 * elapsed / result.frames:.0f} ms/frame)")
+    if result.gif_path is not None:
+        print(f"wrote {result.gif_path}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,245 @@
+"""Target-heading task: reward and goal observation against hand-computed values, goal dynamics (timing,
+determinism, partial resets), metrics, and the task inside a real MimicEnv built from ``task=heading``."""
+
+import math
+
+import pytest
+import torch
+
+from mimic.envs.tasks.heading import HeadingTask, heading_reward, planar_heading_metrics
+from mimic.motion.rotations import heading_angle, quat_mul
+from tests.character_states import axis_angle, humanoid_layout, move_whole_character, random_state
+
+HZ = 30.0
+
+
+def make_task(n=4, **overrides):
+    params = dict(speed_min=1.0, speed_max=1.0, change_interval_min_s=2.0, change_interval_max_s=8.0,
+                  max_turn_deg=90.0, reset_heading_range_deg=15.0, reward_scale=2.5)
+    params.update(overrides)
+    return HeadingTask(n, "cpu", HZ, **params)
+
+
+def state_with_root_velocity(velocity_xy, n=None, seed=0):
+    """A random character whose root COM moves with the given planar velocities [N, 2] (plus some vertical)."""
+    velocity_xy = torch.as_tensor(velocity_xy, dtype=torch.float32)
+    s = random_state(humanoid_layout(), n=velocity_xy.shape[0], seed=seed)
+    s.root_lin_vel = torch.cat([velocity_xy, torch.full_like(velocity_xy[:, :1], -0.7)], dim=-1)
+    return s
+
+
+def set_goal(task, angle_deg, speed):
+    task.target_angle = torch.deg2rad(torch.as_tensor(angle_deg, dtype=torch.float32))
+    task.target_speed = torch.as_tensor(speed, dtype=torch.float32)
+
+
+# ---------------------------------------------------------------------------------------------- reward
+def test_reward_hand_values():
+    v_star, theta = 1.1, math.radians(40.0)
+    d = torch.tensor([math.cos(theta), math.sin(theta)])
+    perp = torch.tensor([-d[1], d[0]])
+    velocities = torch.stack([v_star * d, 0.5 * v_star * d, 1.3 * perp, 1.8 * v_star * d, -0.4 * d])
+    task = make_task(n=5)
+    set_goal(task, [40.0] * 5, [v_star] * 5)
+    r = task.reward(state_with_root_velocity(velocities))
+    expected = torch.tensor([
+        1.0,  # exactly v* along d*
+        math.exp(-2.5 * (0.5 * v_star) ** 2),  # half speed
+        math.exp(-2.5 * v_star**2),  # perpendicular: no progress, whatever the speed across
+        1.0,  # faster than v* is not penalized
+        math.exp(-2.5 * (v_star + 0.4) ** 2),  # backwards
+    ])
+    torch.testing.assert_close(r, expected, atol=1e-6, rtol=1e-6)
+
+
+def test_reward_ignores_vertical_velocity_and_uses_scale():
+    vel = torch.tensor([[0.0, 0.3, 5.0], [0.0, 0.3, -5.0]])
+    r = heading_reward(vel, torch.full((2,), math.pi / 2), torch.full((2,), 1.0), scale=4.0)
+    torch.testing.assert_close(r, torch.full((2,), math.exp(-4.0 * 0.7**2)))
+
+
+# ---------------------------------------------------------------------------------------------- observation
+def test_goal_observation_hand_values():
+    # Character heading 30 deg (with some pitch that must not matter), target 120 deg: d* is at +90 deg, i.e.
+    # to the character's left; target -150 deg is straight behind.
+    yaw, pitch = axis_angle([0, 0, 1], math.radians(30.0)), axis_angle([0, 1, 0], 0.4)
+    s = state_with_root_velocity(torch.zeros(2, 2))
+    s.root_rot = quat_mul(yaw, pitch).expand(2, 4).clone()
+    task = make_task(n=2)
+    set_goal(task, [120.0, -150.0], [1.05, 0.95])
+    obs = task.observe(s)
+    torch.testing.assert_close(obs, torch.tensor([[0.0, 1.0, 1.05], [-1.0, 0.0, 0.95]]), atol=1e-5, rtol=0)
+    assert task.goal_dim == obs.shape[1] == 3
+
+
+def test_goal_observation_reward_and_metrics_invariant_to_scene_yaw():
+    task = make_task(n=6, speed_min=0.8, speed_max=1.2)
+    s = random_state(humanoid_layout(), n=6, seed=3)
+    task.reset(torch.arange(6), s, torch.Generator().manual_seed(1))
+    before = (task.observe(s), task.reward(s), task.metrics(s))
+    psi = 2.3
+    turned = move_whole_character(s, axis_angle([0, 0, 1], psi), torch.tensor([4.0, -2.0, 0.0]))
+    task.target_angle = task.target_angle + psi
+    after = (task.observe(turned), task.reward(turned), task.metrics(turned))
+    torch.testing.assert_close(after[0], before[0], atol=1e-5, rtol=0)
+    torch.testing.assert_close(after[1], before[1], atol=1e-5, rtol=0)
+    for key in before[2]:
+        torch.testing.assert_close(after[2][key], before[2][key], atol=1e-3, rtol=0)
+
+
+# ---------------------------------------------------------------------------------------------- metrics
+def test_metrics_hand_values():
+    task = make_task(n=4)
+    set_goal(task, [10.0] * 4, [1.0] * 4)
+    speed = 0.8
+    angles = torch.deg2rad(torch.tensor([10.0 + 45.0, 10.0 - 30.0, 10.0 + 180.0, 10.0]))
+    vel = speed * torch.stack([torch.cos(angles), torch.sin(angles)], -1)
+    vel[3] = 0.0  # standing: the error falls back to the facing direction
+    s = state_with_root_velocity(vel)
+    s.root_rot[3] = axis_angle([0, 0, 1], math.radians(-60.0))
+    m = task.metrics(s)
+    assert set(m) == set(HeadingTask.metric_names)
+    torch.testing.assert_close(m["heading_error_deg"], torch.tensor([45.0, 30.0, 180.0, 70.0]), atol=1e-3, rtol=0)
+    c45, c30 = math.cos(math.radians(45)), math.cos(math.radians(30))
+    torch.testing.assert_close(m["speed"], torch.tensor([speed * c45, speed * c30, -speed, 0.0]), atol=1e-5, rtol=0)
+
+
+def test_metrics_function_matches_task_method():
+    s = random_state(humanoid_layout(), n=5, seed=7)
+    task = make_task(n=5)
+    task.reset(torch.arange(5), s, torch.Generator().manual_seed(0))
+    direct = planar_heading_metrics(s.root_lin_vel, s.root_rot, task.target_angle)
+    for key, value in task.metrics(s).items():
+        assert value.shape == (5,) and value.is_floating_point()
+        torch.testing.assert_close(value, direct[key])
+        assert bool(torch.isfinite(value).all())
+
+
+# ---------------------------------------------------------------------------------------------- dynamics
+def test_reset_starts_at_the_reference_heading_within_range():
+    n = 64
+    ref = random_state(humanoid_layout(), n=n, seed=11)
+    exact = make_task(n=n, reset_heading_range_deg=0.0)
+    exact.reset(torch.arange(n), ref, torch.Generator().manual_seed(0))
+    torch.testing.assert_close(exact.target_angle, heading_angle(ref.root_rot), atol=1e-6, rtol=0)
+
+    task = make_task(n=n, reset_heading_range_deg=15.0, speed_min=0.9, speed_max=1.1)
+    task.reset(torch.arange(n), ref, torch.Generator().manual_seed(0))
+    off = torch.rad2deg(torch.atan2(torch.sin(task.target_angle - heading_angle(ref.root_rot)),
+                                    torch.cos(task.target_angle - heading_angle(ref.root_rot))))
+    assert float(off.abs().max()) <= 15.0 + 1e-4 and float(off.abs().max()) > 5.0  # spread, not all zero
+    assert float(task.target_speed.min()) >= 0.9 and float(task.target_speed.max()) <= 1.1
+    assert float(task.target_speed.std()) > 0.01
+    assert int(task.steps_to_change.min()) >= 60 and int(task.steps_to_change.max()) <= 240
+
+
+def test_reset_touches_only_the_given_envs():
+    n = 8
+    rng = torch.Generator().manual_seed(4)
+    task = make_task(n=n, speed_min=0.9, speed_max=1.1)
+    task.reset(torch.arange(n), random_state(humanoid_layout(), n=n, seed=1), rng)
+    s = random_state(humanoid_layout(), n=n, seed=2)
+    for _ in range(17):
+        task.step(s, rng)
+    snapshot = (task.target_angle.clone(), task.target_speed.clone(), task.steps_to_change.clone())
+    ids = torch.tensor([1, 6])
+    ref = random_state(humanoid_layout(), n=2, seed=9)
+    task.reset(ids, ref, rng)
+    others = torch.ones(n, dtype=torch.bool)
+    others[ids] = False
+    for now, then in zip((task.target_angle, task.target_speed, task.steps_to_change), snapshot):
+        assert torch.equal(now[others], then[others])
+        assert not torch.equal(now[ids], then[ids])
+    off = torch.atan2(torch.sin(task.target_angle[ids] - heading_angle(ref.root_rot)),
+                      torch.cos(task.target_angle[ids] - heading_angle(ref.root_rot)))
+    assert float(off.abs().max()) <= math.radians(15.0) + 1e-5
+    kept = task.target_angle.clone()
+    task.reset(torch.zeros(0, dtype=torch.long), ref.index(slice(0, 0)), rng)  # an empty reset is a no-op
+    assert torch.equal(task.target_angle, kept)
+
+
+def run_changes(task, steps, seed):
+    """Step a freshly reset task; return the [steps + 1, N] angles and speeds (row 0: after reset)."""
+    n = task.num_envs
+    rng = torch.Generator().manual_seed(seed)
+    s = random_state(humanoid_layout(), n=n, seed=0)
+    task.reset(torch.arange(n), s, rng)
+    angles, speeds = [task.target_angle.clone()], [task.target_speed.clone()]
+    for _ in range(steps):
+        task.step(s, rng)
+        angles.append(task.target_angle.clone())
+        speeds.append(task.target_speed.clone())
+    return torch.stack(angles), torch.stack(speeds)
+
+
+def test_fixed_interval_changes_exactly_every_interval():
+    task = make_task(n=3, change_interval_min_s=1.0, change_interval_max_s=1.0, speed_min=0.9, speed_max=1.1)
+    angles, speeds = run_changes(task, 95, seed=0)
+    changed = (angles[1:] != angles[:-1]).any(1)
+    step_numbers = (changed.nonzero().squeeze(-1) + 1).tolist()
+    assert step_numbers == [30, 60, 90]  # 1 s at 30 Hz
+    assert bool((angles[1:] != angles[:-1])[torch.tensor(step_numbers) - 1].all())  # every env turned
+    assert torch.equal((speeds[1:] != speeds[:-1]).any(1), changed)
+
+
+def test_random_intervals_and_turns_stay_in_range_and_are_deterministic():
+    n, steps = 16, 1200
+    task = make_task(n=n, max_turn_deg=90.0)
+    angles, _ = run_changes(task, steps, seed=21)
+    changes = angles[1:] != angles[:-1]
+    assert int(changes.sum()) > n * 4  # 40 s at one change every ~5 s
+    for env in range(n):
+        times = (changes[:, env].nonzero().squeeze(-1) + 1)
+        gaps = torch.diff(torch.cat([torch.zeros(1, dtype=torch.long), times]))
+        assert int(gaps.min()) >= 60 and int(gaps.max()) <= 240  # 2 s .. 8 s
+        turns = torch.atan2(torch.sin(angles[times, env] - angles[times - 1, env]),
+                            torch.cos(angles[times, env] - angles[times - 1, env]))
+        assert float(turns.abs().max()) <= math.radians(90.0) + 1e-5
+    again, _ = run_changes(make_task(n=n, max_turn_deg=90.0), steps, seed=21)
+    other, _ = run_changes(make_task(n=n, max_turn_deg=90.0), steps, seed=22)
+    assert torch.equal(angles, again)
+    assert not torch.equal(angles, other)
+    assert float(angles.abs().max()) <= math.pi + 1e-6
+
+
+def test_bad_parameters_are_rejected():
+    with pytest.raises(ValueError, match="speed_min"):
+        make_task(speed_min=1.2, speed_max=1.0)
+    with pytest.raises(ValueError, match="change_interval"):
+        make_task(change_interval_min_s=0.0)
+    with pytest.raises(ValueError, match="missing keys"):
+        HeadingTask.from_config({"name": "heading", "speed_min": 1.0}, None, None)
+
+
+# ---------------------------------------------------------------------------------------------- in the env
+@pytest.fixture(scope="module")
+def heading_env():
+    from mimic.envs.factory import make_env
+    from tests.env_config import compose_config
+
+    return make_env(compose_config("task=heading"), num_envs=4)
+
+
+def test_env_with_heading_task(heading_env):
+    from mimic.envs.rewards import task_mix
+
+    env = heading_env
+    assert isinstance(env.task, HeadingTask) and env.task_weights == (0.7, 0.3)
+    td = env.reset()
+    assert td["observation"].shape == (4, 197 + 3)
+    goal = td["observation"][:, -3:]
+    torch.testing.assert_close(goal[:, :2].norm(dim=-1), torch.ones(4))
+    assert float(goal[:, 2].min()) >= 0.9 and float(goal[:, 2].max()) <= 1.1
+    # At reset d* is within 15 deg of the reference heading, which the character starts in.
+    assert float(goal[:, 0].min()) >= math.cos(math.radians(15.0)) - 1e-5
+    gen = torch.Generator().manual_seed(0)
+    for _ in range(5):  # shorter than the 2 s minimum hold: the goal the reward used is still the current one
+        td["action"] = torch.rand(4, 36, generator=gen) * 2 - 1
+        out = env.step(td)["next"]
+        r = out["reward"].view(-1)
+        assert bool(torch.isfinite(r).all()) and float(r.min()) >= 0.0 and float(r.max()) <= 1.0
+        state = env.sim.get_state()
+        r_imitation, _ = env.imitation_reward(state, env.reference_state())
+        torch.testing.assert_close(r, task_mix(r_imitation, env.task.reward(state), 0.7, 0.3))
+        assert out["observation"].shape == (4, 200) and bool(torch.isfinite(out["observation"]).all())
+        td = out.clone()
