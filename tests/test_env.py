@@ -165,3 +165,13 @@ def test_bad_configs_name_the_key():
     cfg["skill"]["name"] = "moonwalk"
     with pytest.raises(ValueError, match="no skill 'moonwalk'"):
         make_env(cfg, num_envs=1)
+
+
+def test_heading_task_env_specs_and_metrics():
+    env = env_of("task=heading", num_envs=2)
+    check_env_specs(env)
+    td = env.reset()
+    assert td["observation"].shape == (2, 197 + 3)
+    td["action"] = env.action_spec.zero()
+    out = env.step(td)["next"]
+    assert out["heading_error_deg"].shape == (2, 1) and bool(torch.isfinite(out["speed"]).all())

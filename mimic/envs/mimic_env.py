@@ -92,10 +92,13 @@ class MimicEnv(EnvBase):
         self.rng.manual_seed(settings.seed)
 
         obs_dim = mimic_observation_dim(character.num_bodies) + (task.goal_dim if task is not None else 0)
+        # Per-step task metrics (e.g. heading error) travel as info keys so evaluation can average them.
+        self.metric_names = tuple(getattr(task, "metric_names", ())) if task is not None else ()
         self.observation_spec = Composite(
             observation=Unbounded((n, obs_dim), device=device),
             fell=Categorical(2, (n, 1), dtype=torch.bool, device=device),
             sim_failure=Categorical(2, (n, 1), dtype=torch.bool, device=device),
+            **{k: Unbounded((n, 1), device=device) for k in self.metric_names},
             shape=(n,),
             device=device,
         )
@@ -142,6 +145,7 @@ class MimicEnv(EnvBase):
         false = torch.zeros(n, 1, dtype=torch.bool, device=self.device)
         return TensorDict(
             observation=self._observe(state),
+            **self._metrics(state),
             fell=false.clone(),
             sim_failure=false.clone(),
             done=false.clone(),
@@ -189,6 +193,10 @@ class MimicEnv(EnvBase):
         truncated = (self.step_count >= self.max_steps) | clip_over
         terminated = fell | failed
         truncated = truncated & ~terminated
+        if self.task is not None:
+            # Before observing: the policy must see the goal that its next reward is computed against.
+            self.task.step(state, self.rng)
+        metrics = self._metrics(state)
         obs = self._observe(state)
         if bool(failed.any()):
             # A blown-up env gets no reward and a finite terminal observation; it is restarted right away so the
@@ -198,10 +206,9 @@ class MimicEnv(EnvBase):
             reward = torch.where(failed, torch.zeros_like(reward), reward)
             obs = torch.where(failed[:, None], torch.zeros_like(obs), obs)
             self._reset_envs(bad)
-        if self.task is not None:
-            self.task.step(state, self.rng)
         return TensorDict(
             observation=obs,
+            **metrics,
             reward=reward.unsqueeze(-1),
             fell=fell.unsqueeze(-1),
             sim_failure=failed.unsqueeze(-1),
@@ -211,6 +218,11 @@ class MimicEnv(EnvBase):
             batch_size=self.batch_size,
             device=self.device,
         )
+
+    def _metrics(self, state: CharacterState) -> dict[str, torch.Tensor]:
+        if not self.metric_names:
+            return {}
+        return {k: v.unsqueeze(-1) for k, v in self.task.metrics(state).items()}
 
     def _observe(self, state: CharacterState) -> torch.Tensor:
         phase = self.library.phase(self.clip_ids, self.motion_time)

@@ -35,6 +35,7 @@ __all__ = [
     "box",
     "capsule",
     "capsule_between",
+    "bone",
     "sphere_inertia",
     "capsule_inertia",
     "box_inertia",
@@ -118,6 +119,16 @@ def capsule_between(a, b, r: float, mass: float, name: str = "") -> Geom:
         raise ValueError(f"capsule {name!r}: the end points coincide")
     return Geom("capsule", mass, (r, 0.5 * length), tuple(float(v) for v in 0.5 * (a + b)),
                 tuple(float(v) for v in (b - a) / length), name=name)
+
+
+def bone(a, b, r: float, mass: float, name: str = "") -> Geom:
+    """A capsule reaching from point ``a`` to point ``b``, caps included (so it ends at the joints it joins)."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    length = float(np.linalg.norm(b - a))
+    if length <= 2.0 * r:
+        raise ValueError(f"bone {name!r}: {length:g} m is too short for radius {r:g} m")
+    d = (b - a) / length
+    return capsule_between(a + r * d, b - r * d, r, mass, name=name)
 
 
 # ----------------------------------------------------------------------------------------------- inertias
