@@ -3,6 +3,7 @@ bare ``mujoco.mj_step`` on the very MuJoCo models the simulator compiled, in the
 
     python scripts/bench_sim.py                       # N = 1 16 64 256, one_world (CPU)
     python scripts/bench_sim.py --n 64 --threads 2    # shards stepped from two threads (mj_step drops the GIL)
+    python scripts/bench_sim.py --layout worlds       # MuJoCo-Warp worlds on CPU, Warp graph
     python scripts/bench_sim.py --device cuda --n 1024 4096   # worlds layout, CUDA graph
 
 "raw" steps copies of the shards' MjData with the same ctrl, so it is the floor our wrapper can reach; the
@@ -100,6 +101,7 @@ def main() -> None:
     ap.add_argument("--shard-size", type=int, default=32)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--device", default="cpu")
+    ap.add_argument("--layout", default="auto", choices=["auto", "one_world", "worlds"])
     ap.add_argument("--character", default="humanoid")
     args = ap.parse_args()
     ch = load_character(args.character)
@@ -109,7 +111,7 @@ def main() -> None:
     for n in args.n:
         t0 = time.perf_counter()
         sim = Simulator(str(ch.mjcf_path), n, device=args.device, kp=ch.kp, kd=ch.kd, torque_limit=ch.torque_limit,
-                        shard_size=args.shard_size, threads=args.threads)
+                        shard_size=args.shard_size, threads=args.threads, layout=args.layout)
         init = time.perf_counter() - t0
         steps = args.steps or max(10, math.ceil(1.5 / max(1e-4, 1.2e-4 * n + 4e-4)))
         per_step, root_z = time_simulator(sim, ch, steps)

@@ -22,7 +22,9 @@ torso (the real robot has no neck joint), so it has 7 balls and 4 hinges. The T-
 parts.
 
 PD gains follow one rule for all characters (``mjcf_builder.static_joint_torques``): with tau the largest
-gravity torque a joint holds in the rest pose, kp = tau / 0.1 rad, kd = kp / 10 and the torque limit 3 tau.
+gravity torque a joint holds in the rest pose, kp = tau / 0.05 rad, kd = kp / 10 and the torque limit 3 tau;
+kp is capped at I x (280 rad/s)^2, I the pitch inertia of what the joint swings, so light feet under heavy bodies
+stay resolvable at 240 Hz physics (see MAX_JOINT_RATE).
 ``--gains`` prints the ``joints:`` block of conf/character/<name>.yaml from it.
 
 Usage: python scripts/make_creature_mjcf.py [atlas|trex|dragon ...] [--out-dir assets/characters] [--gains]
@@ -47,14 +49,21 @@ from mimic.motion.mjcf_builder import (  # noqa: E402
     capsule_between,
     standing_root_height,
     static_joint_torques,
+    subtree_pitch_inertias,
     write_mjcf,
 )
 
 DEFAULT_OUT_DIR = PROJECT_ROOT / "assets" / "characters"
 PITCH = (0.0, -1.0, 0.0)  # the humanoid's hinge axis: a positive angle swings the child forward (+x)
-GAIN_ERROR = 0.1  # rad: the PD error at which kp produces the static torque
+# rad: the PD error at which kp produces the static torque. At 0.1 rad the T-Rex's horizontal neck and tail
+# chains sag by 0.1 rad per joint, which moves its centre of mass over its toes and tips it over (measured).
+GAIN_ERROR = 0.05
 TORQUE_FACTOR = 3.0  # torque limit = this x the static torque
 KD_RATIO = 0.1  # kd = kp x this [s]
+# Cap on sqrt(kp / I) [rad/s], I the subtree's pitch inertia about the joint: the humanoid's ankle (kp 400 on a
+# 0.0054 kg m^2 foot, 272 rad/s) stands still at 240 Hz, while an Atlas ankle at 560 rad/s rocks the robot on
+# its soles in a growing 5 Hz oscillation (measured; stable again at 480 Hz).
+MAX_JOINT_RATE = 280.0
 
 
 @dataclass(frozen=True)
@@ -157,17 +166,17 @@ def trex() -> Creature:
         ]
         limits[f"{side}_shoulder"] = (-1.2, 1.2)
     bodies += _chain("tail", "root", (-0.18, 0, 0.02),
-                     [((-0.24, 0, 0.01), 0.09, 4.0), ((-0.24, 0, 0.01), 0.075, 2.8), ((-0.24, 0, 0.01), 0.06, 1.8),
-                      ((-0.24, 0, 0.01), 0.045, 1.0), ((-0.26, 0, 0.0), 0.03, 0.5)], 0.5, limits)
+                     [((-0.24, 0, 0.02), 0.09, 4.0), ((-0.24, 0, 0.02), 0.075, 2.8), ((-0.24, 0, 0.02), 0.06, 1.8),
+                      ((-0.24, 0, 0.02), 0.045, 1.0), ((-0.26, 0, 0.02), 0.03, 0.5)], 0.5, limits)
     for side, s in sides():
         bodies += [
-            Body(f"{side}_hip", "root", "ball", mirror((0, 0.14, -0.05), s),
+            Body(f"{side}_hip", "root", "ball", mirror((0.12, 0.14, -0.05), s),
                  (bone((0, 0, 0), (0.10, 0, -0.45), 0.075, 4.0),)),
             Body(f"{side}_knee", f"{side}_hip", "hinge", (0.10, 0, -0.45),
                  (bone((0, 0, 0), (-0.12, 0, -0.44), 0.055, 2.2),), hinge_axis=PITCH,
                  joint_range=(-1.2, 0.8)),
             Body(f"{side}_ankle", f"{side}_knee", "ball", (-0.12, 0, -0.44),
-                 (box((0.32, 0.14, 0.06), 0.9, (0.09, 0, -0.03)),)),
+                 (box((0.40, 0.16, 0.06), 0.9, (0.06, 0, -0.03)),)),
         ]
         limits[f"{side}_hip"] = (-1.5, 1.5)
         limits[f"{side}_ankle"] = (-1.0, 1.0)
@@ -250,9 +259,10 @@ def pd_gains(creature: Creature) -> dict[str, dict[str, float]]:
         return float(f"{x:.3g}")
 
     out = {}
+    inertias = subtree_pitch_inertias(creature.bodies)
     for name, tau in static_joint_torques(creature.bodies, creature.feet).items():
         body = next(b for b in creature.bodies if b.name == name)
-        kp = round3(tau / GAIN_ERROR)
+        kp = round3(min(tau / GAIN_ERROR, inertias[name] * MAX_JOINT_RATE**2))
         out[name] = {"kp": kp, "kd": round3(kp * KD_RATIO), "torque_limit": round3(TORQUE_FACTOR * tau),
                      "limits": list(body.joint_range if body.joint == "hinge" else creature.ball_limits[name])}
     return out

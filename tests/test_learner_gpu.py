@@ -43,7 +43,7 @@ def test_trainer_runs_and_resumes_on_cuda(tmp_path):
     assert [r["iteration"] for r in rows_b] == [1, 2, 3, 4]
     for ra, rb in zip(rows_a, rows_b):  # CUDA kernels may differ in the last bits; the runs must agree closely
         for key in ra:
-            assert rb[key] == pytest.approx(ra[key], rel=1e-3, abs=1e-5), key
+            assert rb[key] == pytest.approx(ra[key], rel=1e-3, abs=1e-5, nan_ok=True), key
 
 
 def test_reward_rises_on_cuda(tmp_path):

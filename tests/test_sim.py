@@ -190,8 +190,8 @@ def test_partial_reset_changes_only_those_envs():
 
 
 def test_reset_recovers_a_nan_env():
-    """A NaN character makes MuJoCo reset its whole world: the simulator reports that shard as NaN, and
-    resetting those envs gives exactly the trajectory of a fresh simulator."""
+    """A NaN character stays the only non-finite one (MuJoCo's auto-reset of the shared world is off), its
+    shard-mate keeps stepping, and resetting the envs gives exactly the trajectory of a fresh simulator."""
     sim, fresh = make(3, shard_size=2), make(3, shard_size=2)
     rest = rest_pose(sim)
     bad = torch.zeros(1, 34)
@@ -200,7 +200,7 @@ def test_reset_recovers_a_nan_env():
     sim.set_targets(swaying_targets(rest, 0))
     sim.step()
     finite = sim.get_state().is_finite()
-    assert finite.tolist() == [False, False, True]  # env 0's shard-mate went down with it; env 2 did not
+    assert finite.tolist() == [False, True, True]  # env 1 shares env 0's MuJoCo world and is untouched
     for s in (sim, fresh):
         s.reset_envs(torch.arange(3), rest, torch.zeros(3, 34))
     for k in range(8):
@@ -345,3 +345,23 @@ def test_ctrl_matches_newtons_conversion():
     shard.solver._apply_mjc_control(shard.model, shard.state, shard.control, shard.mj_data)
     assert abs(ours).max() > 0.1
     assert abs(shard.mj_data.ctrl - ours).max() < 1e-6
+
+
+def test_worlds_graph_replay_equals_eager_steps():
+    """The captured substep loop (the CUDA path, replayed by Warp on CPU here) gives the eager result bit for
+    bit, also across a partial reset, which writes into the captured arrays."""
+    graph, eager = make(2, layout="worlds"), make(2, layout="worlds", graph=False)
+    assert graph._worlds.graph is not None and eager._worlds.graph is None
+    rest = rest_pose(eager)
+    q = rest[:1].clone()
+    q[0, 2] = 1.3
+    for k in range(4):
+        if k == 2:
+            for sim in (graph, eager):
+                sim.reset_envs(torch.tensor([1]), q, torch.zeros(1, 34))
+        for sim in (graph, eager):
+            sim.set_targets(swaying_targets(rest, k))
+            sim.step()
+        assert states_equal(graph.get_state(), eager.get_state())
+        assert torch.equal(graph.ground_contacts(), eager.ground_contacts())
+    assert graph.get_state().root_pos[1, 2] > 1.1  # the reset env is falling from 1.3 m

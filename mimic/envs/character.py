@@ -121,6 +121,7 @@ class Character:
     kp: torch.Tensor  # [num_dofs - 6] per actuated DoF
     kd: torch.Tensor  # [num_dofs - 6]
     torque_limit: torch.Tensor  # [num_dofs - 6] N m, per component
+    armature: torch.Tensor  # [num_dofs - 6] kg m^2 added to each actuated DoF's inertia (stabilises light links)
     end_effector_ids: tuple[int, ...]  # body indices
     fall_contact_body_ids: tuple[int, ...]  # body indices
     clip_joint_map: dict[str, int]  # clip joint name -> index into joint_names
@@ -274,7 +275,8 @@ def character_from_config(cfg: Mapping[str, Any]) -> Character:
 
     coord_starts, dof_starts, action_starts = [], [], []
     coord, dof, action = JOINT_COORDS["free"], JOINT_DOFS["free"], 0
-    kp, kd, torque_limit = [], [], []
+    kp, kd, torque_limit, armature = [], [], [], []
+    default_armature = float(cfg.get("armature", 0.0))
     for name, kind in zip(joint_names, joint_types):
         coord_starts.append(coord)
         dof_starts.append(dof)
@@ -284,6 +286,7 @@ def character_from_config(cfg: Mapping[str, Any]) -> Character:
         kp += [gains[name]["kp"]] * n
         kd += [gains[name]["kd"]] * n
         torque_limit += [gains[name]["torque_limit"]] * n
+        armature += [float(cfg["joints"][name].get("armature", default_armature))] * n
 
     layout = cfg["clip_layout"]
     if layout not in CLIP_LAYOUTS:
@@ -306,6 +309,7 @@ def character_from_config(cfg: Mapping[str, Any]) -> Character:
         kp=torch.tensor(kp, dtype=torch.float32),
         kd=torch.tensor(kd, dtype=torch.float32),
         torque_limit=torch.tensor(torque_limit, dtype=torch.float32),
+        armature=torch.tensor(armature, dtype=torch.float32),
         end_effector_ids=_body_ids(cfg["end_effectors"], "end_effectors", structure, label),
         fall_contact_body_ids=_body_ids(cfg["fall_contact_bodies"], "fall_contact_bodies", structure, label),
         clip_joint_map=_clip_joint_map(cfg["clip_joints"], layout, joint_names, joint_types, label),

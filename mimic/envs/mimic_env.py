@@ -72,7 +72,7 @@ class MimicEnv(EnvBase):
             str(character.mjcf_path), n, device=str(device), sim_dt=1.0 / (settings.policy_hz * settings.substeps),
             substeps=settings.substeps, kp=character.kp, kd=character.kd, torque_limit=character.torque_limit,
             layout=settings.layout, shard_size=settings.shard_size,
-            contact_bodies=list(character.fall_contact_body_ids),
+            contact_bodies=list(character.fall_contact_body_ids), armature=character.armature,
         )
         self.layout = JointLayout.from_types(character.joint_types, character.joint_names, device=device)
         self.action_map = ActionMap(self.layout, character.joint_limits, device=device)
@@ -129,6 +129,37 @@ class MimicEnv(EnvBase):
     def reference_state(self) -> CharacterState:
         """The reference motion at every env's current time."""
         return self.library.sample(self.clip_ids, self.motion_time)
+
+    # ------------------------------------------------------------------ resume protocol (mimic.algos.trainer)
+    def get_resume_state(self) -> dict[str, torch.Tensor]:
+        """What a checkpoint needs to continue these episodes: the clock of every env, its clip, the physics
+        coordinates and the env's RNG (MuJoCo's solver warm-start is not included, so a resumed step matches an
+        uninterrupted one to solver tolerance rather than bit for bit)."""
+        state = self.sim.get_state()
+        return {
+            "clip_ids": self.clip_ids.clone(),
+            "start_time": self.start_time.clone(),
+            "step_count": self.step_count.clone(),
+            "joint_q": state.joint_q.clone(),
+            "joint_qd": state.joint_qd.clone(),
+            "rng": self.rng.get_state(),
+            "sim_failures": torch.tensor(self.sim_failures),
+        }
+
+    def set_resume_state(self, state: dict[str, torch.Tensor]) -> None:
+        n = self.batch_size[0]
+        if state["joint_q"].shape != (n, self.sim.num_coords):
+            raise ValueError(
+                f"checkpointed env state is for {state['joint_q'].shape[0]} envs of {state['joint_q'].shape[1]} "
+                f"coordinates; this env has {n} of {self.sim.num_coords}"
+            )
+        self.clip_ids.copy_(state["clip_ids"])
+        self.start_time.copy_(state["start_time"])
+        self.step_count.copy_(state["step_count"])
+        self.sim.reset_envs(torch.arange(n, device=self.device), state["joint_q"].to(self.device),
+                            state["joint_qd"].to(self.device))
+        self.rng.set_state(state["rng"].cpu() if self.device.type == "cpu" else state["rng"])
+        self.sim_failures = int(state["sim_failures"])
 
     # ------------------------------------------------------------------ TorchRL hooks
     def _set_seed(self, seed: int | None):

@@ -7,11 +7,15 @@ Two layouts of the same MuJoCo physics (built through Newton's ``SolverMuJoCo`` 
   Newton model + solver each, because solver start-up grows faster than linearly with the world's size.
   Newton builds the MuJoCo model and converts coordinates, but a policy step runs MuJoCo directly:
   targets -> ``ctrl`` once (Newton's conversion, redone in torch from Newton's actuator maps),
-  ``mujoco.mj_step(nstep=substeps)``, then MuJoCo -> Newton state once (Newton's converter and FK). Stepping through ``SolverMuJoCo.step`` instead costs ~1 ms of Python per *substep* and
-  shard. The PD actuators, torque limits and contacts are those Newton compiled, so the physics is the same.
-  ``mj_step`` releases the GIL, so ``threads > 1`` steps shards concurrently.
-* ``"worlds"`` (GPU; also runs, slowly, on CPU): MuJoCo-Warp over ``replicate``d separate worlds, the substep
-  loop captured once in a CUDA graph. Partial resets write into the captured arrays in place.
+  ``mujoco.mj_step(nstep=substeps)``, then MuJoCo -> Newton state once (Newton's converter and FK).
+  Stepping through ``SolverMuJoCo.step`` instead costs ~1 ms of Python per *substep* and shard, and rounds the
+  state to float32 every substep. The PD actuators, torque limits and contacts are those Newton compiled, so
+  the physics is the same. ``mj_step`` releases the GIL, so ``threads > 1`` steps shards concurrently.
+  One caveat of sharing a world: when a character blows up, MuJoCo resets the *whole* MjData, so every
+  character of that shard is reported as NaN (and must be reset by the caller).
+* ``"worlds"`` (GPU; also runs on CPU): MuJoCo-Warp over ``replicate``d separate worlds, the substep loop
+  captured once in a Warp graph (CUDA graph on GPU; Warp also replays graphs on CPU). Partial resets write into
+  the captured arrays in place.
 
 Conventions at this boundary (checked in tests/test_sim.py): quaternions xyzw; free-joint ``joint_qd`` and
 ``body_qd`` are ``[v_com_world, w_world]``; ball ``joint_qd`` is the angular velocity in the parent joint frame;
@@ -21,6 +25,7 @@ a ball PD target is the child-frame-in-parent-frame quaternion, a hinge target i
 from __future__ import annotations
 
 import math
+import time
 from concurrent.futures import ThreadPoolExecutor
 from types import SimpleNamespace
 
@@ -39,15 +44,9 @@ __all__ = ["Simulator"]
 
 ROOT_COORDS = 7  # free joint: position + xyzw quaternion
 ROOT_DOFS = 6
-# MuJoCo resets the *whole* MjData when any coordinate goes bad; these warnings say it happened.
-_MJ_RESET_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-    mujoco.mjtWarning.mjWARN_BADQACC,
-)
 
 
-def _character_builder(mjcf_path: str, kp, kd, torque_limit, friction: float) -> newton.ModelBuilder:
+def _character_builder(mjcf_path: str, kp, kd, torque_limit, friction: float, armature=None) -> newton.ModelBuilder:
     """One character from its MJCF (floor dropped: the scene adds its own) with PD position drives."""
     builder = newton.ModelBuilder()
     newton.solvers.SolverMuJoCo.register_custom_attributes(builder)
@@ -55,12 +54,15 @@ def _character_builder(mjcf_path: str, kp, kd, torque_limit, friction: float) ->
     if builder.joint_type[0] != newton.JointType.FREE:
         raise ValueError(f"{mjcf_path}: the first joint must be the free root joint")
     n_act = builder.joint_dof_count - ROOT_DOFS
-    gains = [torch.as_tensor(g, dtype=torch.float64).flatten().tolist() for g in (kp, kd, torque_limit)]
-    for name, g in zip(("kp", "kd", "torque_limit"), gains):
+    if armature is None:
+        armature = torch.zeros(n_act)
+    gains = [torch.as_tensor(g, dtype=torch.float64).flatten().tolist() for g in (kp, kd, torque_limit, armature)]
+    for name, g in zip(("kp", "kd", "torque_limit", "armature"), gains):
         if len(g) != n_act:
             raise ValueError(f"{name} has {len(g)} entries, the character has {n_act} actuated DoFs")
-    for i, (p, d, limit) in enumerate(zip(*gains)):
+    for i, (p, d, limit, arm) in enumerate(zip(*gains)):
         dof = ROOT_DOFS + i
+        builder.joint_armature[dof] = arm
         builder.joint_target_ke[dof] = p
         builder.joint_target_kd[dof] = d
         builder.joint_target_mode[dof] = int(newton.JointTargetMode.POSITION)
@@ -151,6 +153,10 @@ class _OneWorldShard:
         self.model = _scene(character, count, False, self.origins, friction, "cpu")
         self.solver = newton.solvers.SolverMuJoCo(self.model, use_mujoco_cpu=True, separate_worlds=False)
         self.mj_model, self.mj_data = self.solver.mj_model, self.solver.mj_data
+        # By default MuJoCo answers a non-finite coordinate by resetting the whole MjData, i.e. every character of
+        # the shard. Without the auto-reset the bad values stay in that character's rows (characters share no
+        # constraints), the env sees just that one as non-finite and resets it alone.
+        self.mj_model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
         self.state, self.control = self.model.state(), self.model.control()
         newton.eval_fk(self.model, self.model.joint_q, self.model.joint_qd, self.state)
         # Zero-copy torch views of the Newton arrays (CPU: same memory).
@@ -172,10 +178,6 @@ class _OneWorldShard:
         self.contact = torch.zeros(count, bodies, dtype=torch.bool)
         self.ctrl_map = _CtrlMap(self.solver, self.model, count, coords)
         self.ctrl = torch.from_numpy(self.mj_data.ctrl).view(count, -1)  # MuJoCo's own buffer (float64)
-        self._warnings = self._reset_warning_count()
-
-    def _reset_warning_count(self) -> int:
-        return sum(int(self.mj_data.warning[w].number) for w in _MJ_RESET_WARNINGS)
 
     def set_targets(self, targets: torch.Tensor, ctrl: torch.Tensor) -> None:
         """targets [n, coords - 7]; ctrl [n, actuators per character], their MuJoCo form (see _CtrlMap)."""
@@ -193,14 +195,6 @@ class _OneWorldShard:
 
     def pull(self) -> None:
         self.solver._update_newton_state(self.model, self.state, self.mj_data, state_prev=self.state)
-        warnings = self._reset_warning_count()
-        if warnings != self._warnings:
-            # MuJoCo replaced every character of this world by the model's initial pose: none of these
-            # episodes continues, so report them as broken for the env to reset. The reset also zeroed ctrl.
-            self._warnings = warnings
-            self.ctrl.copy_(self.ctrl_map(self.target_q[:, ROOT_COORDS:]))
-            for t in (self.joint_q, self.joint_qd, self.body_q, self.body_qd):
-                t.fill_(float("nan"))
         self._read_contacts()
 
     def _read_contacts(self) -> None:
@@ -262,7 +256,7 @@ def _ground_contact_kernel(
 
 
 class _Worlds:
-    """N separate MuJoCo-Warp worlds, one character each, substeps captured in a CUDA graph on cuda."""
+    """N separate MuJoCo-Warp worlds, one character each, the substep loop captured in a Warp graph."""
 
     def __init__(self, character, count, friction, coords, dofs, bodies, device, substeps, dt, graph,
                  njmax, nconmax):
@@ -285,8 +279,9 @@ class _Worlds:
         self.geom_body = wp.array(local[self.solver.mj_model.geom_bodyid], dtype=int, device=device)
         self.world_mask = torch.zeros(count + 1, dtype=torch.bool, device=self.joint_q.device)
         self.graph = None
-        if graph and self.model.device.is_cuda:
-            # One eager pass loads every kernel; then restore the initial state and capture.
+        if graph:
+            # Warp 1.19 captures and replays graphs on CPU too (there ~15x faster than eager MuJoCo-Warp, and
+            # bit-identical). One eager pass loads every kernel; then restore the initial state and capture.
             q0, qd0 = self.joint_q.clone(), self.joint_qd.clone()
             self._simulate()
             self.reset(torch.arange(count, device=self.joint_q.device), q0, qd0)
@@ -341,7 +336,7 @@ class Simulator:
     def __init__(self, mjcf_path: str, num_envs: int, *, device: str = "cpu", sim_dt: float = 1 / 240,
                  substeps: int = 8, kp, kd, torque_limit, layout: str = "auto", shard_size: int = 32,
                  env_spacing: float = 3.0, contact_bodies: list[int] | None = None, friction: float = 0.9,
-                 graph: bool = True, threads: int = 1, njmax: int = 200, nconmax: int = 100):
+                 graph: bool = True, threads: int = 1, njmax: int = 200, nconmax: int = 100, armature=None):
         self.device = torch.device(device)
         if layout == "auto":
             layout = "worlds" if self.device.type == "cuda" else "one_world"
@@ -350,7 +345,7 @@ class Simulator:
         if layout == "one_world" and self.device.type != "cpu":
             raise ValueError("layout 'one_world' runs MuJoCo C and needs device='cpu'")
         self.layout, self.num_envs, self.sim_dt, self.substeps = layout, num_envs, sim_dt, substeps
-        character = _character_builder(mjcf_path, kp, kd, torque_limit, friction)
+        character = _character_builder(mjcf_path, kp, kd, torque_limit, friction, armature)
         self.num_bodies = character.body_count
         self.num_coords = character.joint_coord_count
         self.num_dofs = character.joint_dof_count
@@ -439,3 +434,42 @@ class Simulator:
         """[N, B] bool: the body touched the ground in the last substep of the last :meth:`step`."""
         contact = self._batched("contact")
         return contact if self._contact_mask is None else contact & self._contact_mask
+
+
+def bare_stepping_rate(sim: Simulator, steps: int) -> tuple[float, str]:
+    """Policy steps/s (summed over envs) of the simulator's own physics model stepped bare, with none of mimic's
+    work (targets held, no state read-back, no contacts): the ceiling the env is measured against.
+
+    one_world: ``mujoco.mj_step(nstep=substeps)`` on each shard's MuJoCo model. worlds: Newton's
+    ``SolverMuJoCo.step`` (MuJoCo-Warp) over the same replicated model, the substeps captured in one CUDA graph
+    where the device allows. Advances the simulator's physics; reset its envs afterwards if you keep using it.
+    """
+    if sim.layout == "one_world":
+        t = time.perf_counter()
+        for _ in range(steps):
+            for shard in sim._shards:
+                shard.physics(sim.substeps, sim.sim_dt)
+        return steps * sim.num_envs / (time.perf_counter() - t), "raw mujoco.mj_step"
+    w = sim._worlds
+    s = w.states
+
+    def substeps():
+        for k in range(w.substeps):
+            w.solver.step(s[k % 2], s[(k + 1) % 2], w.control, None, w.dt)
+
+    substeps()  # loads every kernel before timing or capture
+    wp.synchronize_device(w.model.device)
+    graph = None
+    if w.graph is not None:
+        with wp.ScopedCapture(device=w.model.device) as capture:
+            substeps()
+        graph = capture.graph
+    t = time.perf_counter()
+    for _ in range(steps):
+        if graph is not None:
+            wp.capture_launch(graph)
+        else:
+            substeps()
+    wp.synchronize_device(w.model.device)
+    name = "bare Newton+MuJoCo-Warp" + (" (graph)" if graph is not None else " (eager)")
+    return steps * sim.num_envs / (time.perf_counter() - t), name

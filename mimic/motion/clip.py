@@ -28,6 +28,8 @@ __all__ = [
     "ClipFormatError",
     "ClipLayout",
     "HUMANOID3D_LAYOUT",
+    "TREX_LAYOUT",
+    "DRAGON_LAYOUT",
     "CLIP_LAYOUTS",
     "MotionClip",
     "available_clips",
@@ -123,8 +125,38 @@ HUMANOID3D_LAYOUT = ClipLayout(
     up_axis="y",
 )
 
+# The creatures' keyframed clips are authored z-up, one block per actuated joint in the MJCF's joint order
+# (assets/characters/trex.xml, dragon.xml), so clip joints map 1:1 onto simulation joints.
+TREX_LAYOUT = ClipLayout(
+    joints=(
+        ("chest", BALL), ("neck0", BALL), ("neck1", BALL), ("head", BALL),
+        ("right_shoulder", BALL), ("right_elbow", HINGE), ("left_shoulder", BALL), ("left_elbow", HINGE),
+        ("tail0", BALL), ("tail1", BALL), ("tail2", BALL), ("tail3", BALL), ("tail4", BALL),
+        ("right_hip", BALL), ("right_knee", HINGE), ("right_ankle", BALL),
+        ("left_hip", BALL), ("left_knee", HINGE), ("left_ankle", BALL),
+    ),
+    up_axis="z",
+)  # fmt: skip
+
+DRAGON_LAYOUT = ClipLayout(
+    joints=(
+        ("chest", BALL), ("neck0", BALL), ("neck1", BALL), ("neck2", BALL), ("head", BALL),
+        ("right_shoulder", BALL), ("right_elbow", HINGE), ("right_wrist", BALL),
+        ("left_shoulder", BALL), ("left_elbow", HINGE), ("left_wrist", BALL),
+        ("right_wing_shoulder", BALL), ("right_wing_elbow", HINGE), ("right_wing_wrist", HINGE),
+        ("right_wing_tip", HINGE),
+        ("left_wing_shoulder", BALL), ("left_wing_elbow", HINGE), ("left_wing_wrist", HINGE),
+        ("left_wing_tip", HINGE),
+        ("tail0", BALL), ("tail1", BALL), ("tail2", BALL), ("tail3", BALL), ("tail4", BALL), ("tail5", BALL),
+        ("right_hip", BALL), ("right_knee", HINGE), ("right_ankle", BALL),
+        ("left_hip", BALL), ("left_knee", HINGE), ("left_ankle", BALL),
+    ),
+    up_axis="z",
+)  # fmt: skip
+
 # Clip formats by the name a character's YAML gives as `clip_layout`.
-CLIP_LAYOUTS: dict[str, ClipLayout] = {"humanoid3d": HUMANOID3D_LAYOUT}
+CLIP_LAYOUTS: dict[str, ClipLayout] = {"humanoid3d": HUMANOID3D_LAYOUT, "trex": TREX_LAYOUT,
+                                       "dragon": DRAGON_LAYOUT}
 
 
 @dataclass(frozen=True, eq=False)

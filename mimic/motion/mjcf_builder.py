@@ -44,6 +44,7 @@ __all__ = [
     "geom_z_range",
     "standing_root_height",
     "static_joint_torques",
+    "subtree_pitch_inertias",
     "build_mjcf",
     "write_mjcf",
 ]
@@ -219,6 +220,15 @@ def standing_root_height(bodies: list[Body]) -> float:
     return -min(geom_z_range(g, world[b.name][2])[0] for b in bodies for g in b.geoms)
 
 
+def _subtrees(bodies: list[Body]) -> dict[str, list[str]]:
+    """Each body's name -> the names of the bodies at and below it."""
+    below = {b.name: [b.name] for b in bodies}
+    for b in reversed(bodies):  # children come after their parents
+        if b.parent is not None:
+            below[b.parent] += below[b.name]
+    return below
+
+
 def static_joint_torques(bodies: list[Body], feet: list[str], gravity: float = 9.81) -> dict[str, float]:
     """The largest gravity torque each actuated joint holds in the rest pose, by one rule for every character.
 
@@ -230,24 +240,10 @@ def static_joint_torques(bodies: list[Body], feet: list[str], gravity: float = 9
     world = rest_positions(bodies)
     mass = {b.name: b.mass for b in bodies}
     com = {b.name: world[b.name] + np.asarray(body_inertial(b)[1]) for b in bodies}
-    children: dict[str, list[str]] = {b.name: [] for b in bodies}
-    for b in bodies:
-        if b.parent is not None:
-            children[b.parent].append(b.name)
-
-    def subtree(name: str) -> list[str]:
-        out = [name]
-        for c in children[name]:
-            out += subtree(c)
-        return out
-
     total = sum(mass.values())
     whole_moment = sum(mass[n] * com[n] for n in mass)
     torques = {}
-    for b in bodies:
-        if b.joint not in ("ball", "hinge"):
-            continue
-        below = subtree(b.name)
+    for b, below in ((b, _subtrees(bodies)[b.name]) for b in bodies if b.joint in ("ball", "hinge")):
         m_sub = sum(mass[n] for n in below)
         moment_sub = sum(mass[n] * com[n] for n in below)
         torque = m_sub * gravity * float(np.linalg.norm(moment_sub / m_sub - world[b.name]))
@@ -257,6 +253,22 @@ def static_joint_torques(bodies: list[Body], feet: list[str], gravity: float = 9
             torque = max(torque, m_rest / len(feet) * gravity * lever)
         torques[b.name] = torque
     return torques
+
+
+def subtree_pitch_inertias(bodies: list[Body]) -> dict[str, float]:
+    """Inertia [kg m^2] of each jointed body's subtree about the lateral (y) axis through its joint, in the rest
+    pose: what a pitching joint (legs, spine, neck, tail) swings."""
+    world = rest_positions(bodies)
+    inertial = {b.name: body_inertial(b) for b in bodies}
+    out = {}
+    for b, below in ((b, _subtrees(bodies)[b.name]) for b in bodies if b.joint in ("ball", "hinge")):
+        total = 0.0
+        for n in below:
+            m, com, inertia = inertial[n]
+            dx, _, dz = world[n] + np.asarray(com) - world[b.name]
+            total += float(inertia[1, 1]) + m * (dx * dx + dz * dz)
+        out[b.name] = total
+    return out
 
 
 # ----------------------------------------------------------------------------------------------- XML

@@ -1,0 +1,48 @@
+# An Atlas-like humanoid robot for DeepMimic's Table 1 (12 links + 2 welded hands = 14 bodies, 169.8 kg,
+# 1.82 m, 31 DoF), see assets/characters/atlas.xml and scripts/make_creature_mjcf.py. Its joints carry the
+# humanoid's names and rest pose (arms down, legs straight, identity frames) so humanoid clips play through the
+# joint map below; it has no neck (the head is part of the torso, as on the real robot), so the clips' neck is
+# left unmapped.
+name: atlas
+mjcf: assets/characters/atlas.xml  # relative to the project root
+clip_layout: humanoid3d  # DeepMimic 44-column clips (mimic.motion.clip.CLIP_LAYOUTS)
+
+# clip joint -> MJCF joint
+clip_joints:
+  chest: chest
+  right_hip: right_hip
+  right_knee: right_knee
+  right_ankle: right_ankle
+  right_shoulder: right_shoulder
+  right_elbow: right_elbow
+  left_hip: left_hip
+  left_knee: left_knee
+  left_ankle: left_ankle
+  left_shoulder: left_shoulder
+  left_elbow: left_elbow
+
+# Every actuated MJCF joint, printed by `python scripts/make_creature_mjcf.py atlas --gains`: with tau the largest
+# gravity torque the joint holds in the rest pose, kp = tau / 0.05 rad [N m/rad] (capped where the joint swings a
+# light foot), kd = kp / 10 [N m s/rad], torque_limit = 3 tau [N m, per component]. `limits` [rad] are robot-like
+# ranges (hinges: the MJCF ranges) that set the action scaling as for the humanoid.
+joints:
+  chest:          {kp: 4740, kd: 474, torque_limit: 711, limits: [-0.66, 0.66]}
+  right_shoulder: {kp: 955, kd: 95.5, torque_limit: 143, limits: [-1.57, 1.57]}
+  right_elbow:    {kp: 295, kd: 29.5, torque_limit: 44.3, limits: [0, 2.36]}
+  left_shoulder:  {kp: 955, kd: 95.5, torque_limit: 143, limits: [-1.57, 1.57]}
+  left_elbow:     {kp: 295, kd: 29.5, torque_limit: 44.3, limits: [0, 2.36]}
+  right_hip:      {kp: 3740, kd: 374, torque_limit: 561, limits: [-1.6, 1.6]}
+  right_knee:     {kp: 9730, kd: 973, torque_limit: 1460, limits: [-2.36, 0]}
+  right_ankle:    {kp: 2010, kd: 201, torque_limit: 2460, limits: [-0.8, 0.8]}
+  left_hip:       {kp: 3740, kd: 374, torque_limit: 561, limits: [-1.6, 1.6]}
+  left_knee:      {kp: 9730, kd: 973, torque_limit: 1460, limits: [-2.36, 0]}
+  left_ankle:     {kp: 2010, kd: 201, torque_limit: 2460, limits: [-0.8, 0.8]}
+
+end_effectors: [right_ankle, left_ankle, right_wrist, left_wrist]
+
+# Ground contact of any of these ends an episode (early termination): everything but the feet.
+fall_contact_bodies: [root, chest, right_shoulder, right_elbow, right_wrist, left_shoulder, left_elbow, left_wrist,
+                      right_hip, right_knee, left_hip, left_knee]
+
+# skill -> clip (see conf/character/humanoid.yaml). Empty until humanoid clips are retargeted onto Atlas.
+skills: {}

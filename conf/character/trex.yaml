@@ -1,0 +1,62 @@
+# A T-Rex-like biped for DeepMimic's Table 1 (20 bodies, 54.5 kg, 1.66 m, 55 DoF): a heavy head on a two-joint
+# neck, a five-joint tail, small arms. See assets/characters/trex.xml and scripts/make_creature_mjcf.py.
+name: trex
+mjcf: assets/characters/trex.xml  # relative to the project root
+clip_layout: trex  # z-up keyframed clips, one block per actuated joint in MJCF order (mimic.motion.clip)
+
+# clip joint -> MJCF joint: the layout is the MJCF's own joint list
+clip_joints:
+  chest: chest
+  neck0: neck0
+  neck1: neck1
+  head: head
+  right_shoulder: right_shoulder
+  right_elbow: right_elbow
+  left_shoulder: left_shoulder
+  left_elbow: left_elbow
+  tail0: tail0
+  tail1: tail1
+  tail2: tail2
+  tail3: tail3
+  tail4: tail4
+  right_hip: right_hip
+  right_knee: right_knee
+  right_ankle: right_ankle
+  left_hip: left_hip
+  left_knee: left_knee
+  left_ankle: left_ankle
+
+# Every actuated MJCF joint, printed by `python scripts/make_creature_mjcf.py trex --gains`: with tau the largest
+# gravity torque the joint holds in the rest pose, kp = tau / 0.05 rad [N m/rad] (capped where the joint swings a
+# light foot), kd = kp / 10 [N m s/rad], torque_limit = 3 tau [N m, per component]. `limits` [rad] set the
+# action scaling as for the humanoid (hinges: the MJCF ranges).
+joints:
+  chest:          {kp: 1590, kd: 159, torque_limit: 238, limits: [-0.5, 0.5]}
+  neck0:          {kp: 699, kd: 69.9, torque_limit: 105, limits: [-0.6, 0.6]}
+  neck1:          {kp: 385, kd: 38.5, torque_limit: 57.8, limits: [-0.6, 0.6]}
+  head:           {kp: 171, kd: 17.1, torque_limit: 25.6, limits: [-0.8, 0.8]}
+  right_shoulder: {kp: 8.82, kd: 0.882, torque_limit: 1.32, limits: [-1.2, 1.2]}
+  right_elbow:    {kp: 1.62, kd: 0.162, torque_limit: 0.243, limits: [-0.5, 1.8]}
+  left_shoulder:  {kp: 8.82, kd: 0.882, torque_limit: 1.32, limits: [-1.2, 1.2]}
+  left_elbow:     {kp: 1.62, kd: 0.162, torque_limit: 0.243, limits: [-0.5, 1.8]}
+  tail0:          {kp: 778, kd: 77.8, torque_limit: 117, limits: [-0.5, 0.5]}
+  tail1:          {kp: 396, kd: 39.6, torque_limit: 59.3, limits: [-0.5, 0.5]}
+  tail2:          {kp: 173, kd: 17.3, torque_limit: 26, limits: [-0.5, 0.5]}
+  tail3:          {kp: 60, kd: 6, torque_limit: 9.01, limits: [-0.5, 0.5]}
+  tail4:          {kp: 12.8, kd: 1.28, torque_limit: 1.92, limits: [-0.5, 0.5]}
+  right_hip:      {kp: 837, kd: 83.7, torque_limit: 126, limits: [-1.5, 1.5]}
+  right_knee:     {kp: 2660, kd: 266, torque_limit: 399, limits: [-1.2, 0.8]}
+  right_ankle:    {kp: 1280, kd: 128, torque_limit: 729, limits: [-1, 1]}
+  left_hip:       {kp: 837, kd: 83.7, torque_limit: 126, limits: [-1.5, 1.5]}
+  left_knee:      {kp: 2660, kd: 266, torque_limit: 399, limits: [-1.2, 0.8]}
+  left_ankle:     {kp: 1280, kd: 128, torque_limit: 729, limits: [-1, 1]}
+
+end_effectors: [right_ankle, left_ankle, head]
+
+# Ground contact of any of these ends an episode (early termination): everything but the feet.
+fall_contact_bodies: [root, chest, neck0, neck1, head, right_shoulder, right_elbow, left_shoulder, left_elbow,
+                      tail0, tail1, tail2, tail3, tail4, right_hip, right_knee, left_hip, left_knee]
+
+# skill -> clip (see conf/character/humanoid.yaml). Empty until the keyframed clips are authored
+# (assets/motions/trex_walk.txt).
+skills: {}
