@@ -25,6 +25,12 @@ joints:
   left_shoulder: left_shoulder
   left_elbow: left_elbow
 
+# Rotor-like inertia [kg m^2] added to every actuated DoF (a joint may override it with its own `armature:`).
+# The feet weigh 1 kg with ~0.001 kg m^2 about the ankle against a 90 N m torque limit: with none, random PD
+# targets spun them up to ~500 rad/s at 240 Hz and blew up MuJoCo; 0.01 keeps |w| < 75 rad/s (measured with
+# random actions, 16 envs x 150 steps). pybullet's stable PD gets the same effect from its implicit gains.
+armature: 0.01
+
 # Every actuated MJCF joint. kp [N m/rad], kd [N m s/rad] and torque_limit [N m, per component] as in
 # humanoid3d_ctrl.txt. `limits` [rad] are DeepMimic's joint limits, which only set the action scaling
 # (theta scale 0.5 / (hi - lo), bounds mid +- 2 (hi - lo)); they are chosen so that the port's action
