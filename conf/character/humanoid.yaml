@@ -5,13 +5,7 @@ mjcf: assets/characters/humanoid.xml  # relative to the project root
 clip_layout: humanoid3d  # DeepMimic 44-column clips (mimic.envs.character.CLIP_LAYOUTS)
 
 # clip joint -> MJCF joint
-clip_# Rotor-like inertia [kg m^2] added to every actuated DoF (a joint may override it with its own `armature:`).
-# The feet weigh 1 kg with ~0.001 kg m^2 about the ankle against a 90 N m torque limit: with none, random PD
-# targets spun them up to ~500 rad/s at 240 Hz and blew up MuJoCo; 0.01 keeps |w| < 75 rad/s (measured with
-# random actions, 16 envs x 150 steps). pybullet's stable PD gets the same effect from its implicit gains.
-armature: 0.01
-
-joints:
+clip_joints:
   chest: chest
   neck: neck
   right_hip: right_hip
