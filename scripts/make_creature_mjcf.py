@@ -24,7 +24,7 @@ parts.
 PD gains follow one rule for all characters (``mjcf_builder.static_joint_torques``): with tau the largest
 gravity torque a joint holds in the rest pose, kp = tau / 0.05 rad, kd = kp / 10 and the torque limit 3 tau;
 kp is capped at I x (280 rad/s)^2, I the pitch inertia of what the joint swings, so light feet under heavy bodies
-stay resolvable at 240 Hz physics (see MAX_JOINT_RATE).
+stay resolvable at 240 Hz physics (see MAX_JOINT_RATE), and a capped joint's torque limit is 3 kp x 0.05 rad.
 ``--gains`` prints the ``joints:`` block of conf/character/<name>.yaml from it.
 
 Usage: python scripts/make_creature_mjcf.py [atlas|trex|dragon ...] [--out-dir assets/characters] [--gains]
@@ -112,7 +112,8 @@ def atlas() -> Creature:
                  (capsule(0.06, 0.20, 7.0, (0, 0, -0.16)),)),
             Body(f"{side}_elbow", f"{side}_shoulder", "hinge", (0, 0, -0.32),
                  (capsule(0.055, 0.17, 4.5, (0, 0, -0.14)),), hinge_axis=PITCH, joint_range=(0.0, 2.36)),
-            Body(f"{side}_wrist", f"{side}_elbow", "fixed", (0, 0, -0.30), (box((0.08, 0.10, 0.14), 2.5, (0, 0, -0.05)),)),
+            Body(f"{side}_wrist", f"{side}_elbow", "fixed", (0, 0, -0.30),
+                 (box((0.08, 0.10, 0.14), 2.5, (0, 0, -0.05)),)),
         ]
     for side, s in sides():
         bodies += [
@@ -262,8 +263,11 @@ def pd_gains(creature: Creature) -> dict[str, dict[str, float]]:
     inertias = subtree_pitch_inertias(creature.bodies)
     for name, tau in static_joint_torques(creature.bodies, creature.feet).items():
         body = next(b for b in creature.bodies if b.name == name)
-        kp = round3(min(tau / GAIN_ERROR, inertias[name] * MAX_JOINT_RATE**2))
-        out[name] = {"kp": kp, "kd": round3(kp * KD_RATIO), "torque_limit": round3(TORQUE_FACTOR * tau),
+        kp = min(tau / GAIN_ERROR, inertias[name] * MAX_JOINT_RATE**2)
+        # A capped joint's limit follows its kp: 3 tau on a light foot would let random targets spin it up by
+        # ~400 rad/s per substep (measured: Atlas diverged under random actions).
+        limit = TORQUE_FACTOR * kp * GAIN_ERROR
+        out[name] = {"kp": round3(kp), "kd": round3(kp * KD_RATIO), "torque_limit": round3(limit),
                      "limits": list(body.joint_range if body.joint == "hinge" else creature.ball_limits[name])}
     return out
 

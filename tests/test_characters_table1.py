@@ -143,7 +143,8 @@ def test_mass_and_standing_height_match_table1(name, character, model, rest):
     assert model.body_mass[1:].sum() == pytest.approx(row["mass"], rel=0.05)
     assert character.total_mass == pytest.approx(row["mass"], rel=0.05)
     ranges = np.array([_geom_z_range(model, rest, g) for g in range(model.ngeom)])
-    soles = [_geom_z_range(model, rest, g)[0] for f in FEET[name] for g in _body_geoms(model, character.body_index(f) + 1)]
+    soles = [_geom_z_range(model, rest, g)[0]
+             for f in FEET[name] for g in _body_geoms(model, character.body_index(f) + 1)]
     height = ranges[:, 1].max() - min(soles)
     assert height == pytest.approx(row["height"], rel=0.05)
 
@@ -195,7 +196,8 @@ def test_mirrored_hinges_move_mirrored():
             j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{side}_{joint}")
             data.qpos[model.jnt_qposadr[j]] = 0.7
         mujoco.mj_forward(model, data)
-        tip = {s: data.xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{s}_wing_tip")] for s in ("right", "left")}
+        tip = {s: data.xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{s}_wing_tip")]
+               for s in ("right", "left")}
         np.testing.assert_allclose(tip["right"] * [1, -1, 1], tip["left"], atol=1e-12)
         foot = {s: data.geom_xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{s}_ankle_geom")]
                 for s in ("right", "left")}
@@ -251,7 +253,7 @@ def test_atlas_torso_inertia_by_hand():
 
 
 def test_gains_follow_the_static_torque_rule(character, model, rest):
-    """kp = tau / 0.05 rad capped at I_pitch (280 rad/s)^2, kd = kp / 10, limit = 3 tau, recomputed here from
+    """kp = tau / 0.05 rad capped at I_pitch (280 rad/s)^2, kd = kp / 10, limit = 3 kp 0.05 rad, recomputed from
     MuJoCo's subtree masses and COMs (tau: the larger of the subtree's weight at its COM distance and, for leg
     joints, the foot's share of the rest of the body at the rest's COM distance)."""
     name = character.name
@@ -275,9 +277,11 @@ def test_gains_follow_the_static_torque_rule(character, model, rest):
             pitch += _full_inertia(model, c)[1, 1] + model.body_mass[c] * (d[0] ** 2 + d[2] ** 2)
         dof = character.joint_dof_starts[j] - 6
         kp, kd, limit = (float(t[dof]) for t in (character.kp, character.kd, character.torque_limit))
-        assert kp == pytest.approx(min(tau / 0.05, pitch * 280.0**2), rel=0.006), joint
+        expected_kp = min(tau / 0.05, pitch * 280.0**2)
+        assert kp == pytest.approx(expected_kp, rel=0.006), joint
         assert kd == pytest.approx(kp / 10, rel=0.006), joint
-        assert limit == pytest.approx(3 * tau, rel=0.006), joint
+        assert limit == pytest.approx(3 * 0.05 * expected_kp, rel=0.006), joint  # 3 tau unless kp is capped
+        assert limit <= 3 * tau * 1.006, joint
 
 
 def _is_below(parent, c, b) -> bool:
@@ -385,7 +389,7 @@ def test_stands_under_pd_holding_the_rest_pose(character):
     from mimic.envs.sim import Simulator
 
     sim = Simulator(str(character.mjcf_path), 1, kp=character.kp, kd=character.kd,
-                    torque_limit=character.torque_limit)
+                    torque_limit=character.torque_limit, armature=character.armature)
     start = sim.get_state().clone()
     sim.reset_envs(torch.tensor([0]), start.joint_q, torch.zeros_like(start.joint_qd))
     sim.set_targets(start.joint_q[:, 7:])
@@ -403,3 +407,33 @@ def test_stands_under_pd_holding_the_rest_pose(character):
     assert {character.body_names[b] for b in touched - feet} == set()
     assert touched == feet  # every foot carries weight
     assert elapsed < 20.0
+
+
+def test_random_targets_stay_finite(character):
+    """8 characters, 2 s of random PD targets within the joint limits (new ones every policy step): the light
+    distal links must not spin up until MuJoCo diverges (what the kp cap, the torque limits that follow it and the
+    armature are for)."""
+    from mimic.envs.sim import Simulator
+    from mimic.motion.rotations import quat_from_rotvec
+
+    n = 8
+    sim = Simulator(str(character.mjcf_path), n, kp=character.kp, kd=character.kd,
+                    torque_limit=character.torque_limit, armature=character.armature)
+    rest_q = sim.get_state().joint_q[:, 7:].clone()
+    generator = torch.Generator().manual_seed(0)
+    fastest = 0.0
+    for _ in range(60):
+        targets = rest_q.clone()
+        for j, kind in enumerate(character.joint_types):
+            c = character.joint_coord_starts[j] - 7
+            lo, hi = character.joint_limits[j].tolist()
+            if kind == "ball":
+                targets[:, c : c + 4] = quat_from_rotvec(torch.randn(n, 3, generator=generator) * (hi - lo) / 3.5)
+            else:
+                targets[:, c] = lo + (hi - lo) * torch.rand(n, generator=generator)
+        sim.set_targets(targets)
+        sim.step()
+        state = sim.get_state()
+        assert state.is_finite().all()
+        fastest = max(fastest, state.joint_qd[:, 6:].abs().max().item())
+    assert fastest < 300.0

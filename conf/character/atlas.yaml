@@ -21,9 +21,15 @@ clip_joints:
   left_shoulder: left_shoulder
   left_elbow: left_elbow
 
+# Rotor-like inertia [kg m^2] added to every actuated DoF, as for the humanoid: without it random PD targets
+# spin the light distal links (feet, arm and wing tips) up until MuJoCo diverges at 240 Hz; with 0.01 the
+# joint rates stay below ~100 rad/s (measured: 8 envs x 150 steps of random targets within the limits).
+armature: 0.01
+
 # Every actuated MJCF joint, printed by `python scripts/make_creature_mjcf.py atlas --gains`: with tau the largest
-# gravity torque the joint holds in the rest pose, kp = tau / 0.05 rad [N m/rad] (capped where the joint swings a
-# light foot), kd = kp / 10 [N m s/rad], torque_limit = 3 tau [N m, per component]. `limits` [rad] are robot-like
+# gravity torque the joint holds in the rest pose, kp = tau / 0.05 rad [N m/rad], capped at I (280 rad/s)^2 where
+# the joint swings a light foot (I: its pitch inertia), kd = kp / 10 [N m s/rad], torque_limit = 3 kp 0.05 rad
+# [N m, per component], i.e. 3 tau where kp is not capped. `limits` [rad] are robot-like
 # ranges (hinges: the MJCF ranges) that set the action scaling as for the humanoid.
 joints:
   chest:          {kp: 4740, kd: 474, torque_limit: 711, limits: [-0.66, 0.66]}
@@ -33,10 +39,10 @@ joints:
   left_elbow:     {kp: 295, kd: 29.5, torque_limit: 44.3, limits: [0, 2.36]}
   right_hip:      {kp: 3740, kd: 374, torque_limit: 561, limits: [-1.6, 1.6]}
   right_knee:     {kp: 9730, kd: 973, torque_limit: 1460, limits: [-2.36, 0]}
-  right_ankle:    {kp: 2010, kd: 201, torque_limit: 2460, limits: [-0.8, 0.8]}
+  right_ankle:    {kp: 2010, kd: 201, torque_limit: 302, limits: [-0.8, 0.8]}
   left_hip:       {kp: 3740, kd: 374, torque_limit: 561, limits: [-1.6, 1.6]}
   left_knee:      {kp: 9730, kd: 973, torque_limit: 1460, limits: [-2.36, 0]}
-  left_ankle:     {kp: 2010, kd: 201, torque_limit: 2460, limits: [-0.8, 0.8]}
+  left_ankle:     {kp: 2010, kd: 201, torque_limit: 302, limits: [-0.8, 0.8]}
 
 end_effectors: [right_ankle, left_ankle, right_wrist, left_wrist]
 

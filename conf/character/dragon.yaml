@@ -40,10 +40,16 @@ clip_joints:
   left_knee: left_knee
   left_ankle: left_ankle
 
+# Rotor-like inertia [kg m^2] added to every actuated DoF, as for the humanoid: without it random PD targets
+# spin the light distal links (feet, arm and wing tips) up until MuJoCo diverges at 240 Hz; with 0.01 the
+# joint rates stay below ~100 rad/s (measured: 8 envs x 150 steps of random targets within the limits).
+armature: 0.01
+
 # Every actuated MJCF joint, printed by `python scripts/make_creature_mjcf.py dragon --gains`: with tau the largest
-# gravity torque the joint holds in the rest pose, kp = tau / 0.05 rad [N m/rad] (capped where the joint swings a
-# light foot), kd = kp / 10 [N m s/rad], torque_limit = 3 tau [N m, per component]. `limits` [rad] set the
-# action scaling as for the humanoid (hinges: the MJCF ranges).
+# gravity torque the joint holds in the rest pose, kp = tau / 0.05 rad [N m/rad], capped at I (280 rad/s)^2 where
+# the joint swings a light foot (I: its pitch inertia), kd = kp / 10 [N m s/rad], torque_limit = 3 kp 0.05 rad
+# [N m, per component], i.e. 3 tau where kp is not capped. `limits` [rad] set the action scaling as for the humanoid
+# (hinges: the MJCF ranges).
 joints:
   chest:               {kp: 1760, kd: 176, torque_limit: 264, limits: [-0.5, 0.5]}
   neck0:               {kp: 1000, kd: 100, torque_limit: 150, limits: [-0.6, 0.6]}
@@ -52,10 +58,10 @@ joints:
   head:                {kp: 119, kd: 11.9, torque_limit: 17.8, limits: [-0.8, 0.8]}
   right_shoulder:      {kp: 1550, kd: 155, torque_limit: 233, limits: [-1.5, 1.5]}
   right_elbow:         {kp: 2260, kd: 226, torque_limit: 338, limits: [-1.5, 1]}
-  right_wrist:         {kp: 314, kd: 31.4, torque_limit: 486, limits: [-1, 1]}
+  right_wrist:         {kp: 314, kd: 31.4, torque_limit: 47, limits: [-1, 1]}
   left_shoulder:       {kp: 1550, kd: 155, torque_limit: 233, limits: [-1.5, 1.5]}
   left_elbow:          {kp: 2260, kd: 226, torque_limit: 338, limits: [-1.5, 1]}
-  left_wrist:          {kp: 314, kd: 31.4, torque_limit: 486, limits: [-1, 1]}
+  left_wrist:          {kp: 314, kd: 31.4, torque_limit: 47, limits: [-1, 1]}
   right_wing_shoulder: {kp: 359, kd: 35.9, torque_limit: 53.8, limits: [-1.57, 1.57]}
   right_wing_elbow:    {kp: 161, kd: 16.1, torque_limit: 24.1, limits: [-1.5, 1.5]}
   right_wing_wrist:    {kp: 53.8, kd: 5.38, torque_limit: 8.07, limits: [-1.5, 1.5]}
@@ -72,10 +78,10 @@ joints:
   tail5:               {kp: 15.3, kd: 1.53, torque_limit: 2.3, limits: [-0.5, 0.5]}
   right_hip:           {kp: 1030, kd: 103, torque_limit: 154, limits: [-1.5, 1.5]}
   right_knee:          {kp: 1750, kd: 175, torque_limit: 262, limits: [-1.2, 1.2]}
-  right_ankle:         {kp: 531, kd: 53.1, torque_limit: 456, limits: [-1, 1]}
+  right_ankle:         {kp: 531, kd: 53.1, torque_limit: 79.7, limits: [-1, 1]}
   left_hip:            {kp: 1030, kd: 103, torque_limit: 154, limits: [-1.5, 1.5]}
   left_knee:           {kp: 1750, kd: 175, torque_limit: 262, limits: [-1.2, 1.2]}
-  left_ankle:          {kp: 531, kd: 53.1, torque_limit: 456, limits: [-1, 1]}
+  left_ankle:          {kp: 531, kd: 53.1, torque_limit: 79.7, limits: [-1, 1]}
 
 # Feet (front paws are the wrist bodies), then the head and the wing tips.
 end_effectors: [right_wrist, left_wrist, right_ankle, left_ankle, head, right_wing_tip, left_wing_tip]

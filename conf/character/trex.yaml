@@ -26,10 +26,16 @@ clip_joints:
   left_knee: left_knee
   left_ankle: left_ankle
 
+# Rotor-like inertia [kg m^2] added to every actuated DoF, as for the humanoid: without it random PD targets
+# spin the light distal links (feet, arm and wing tips) up until MuJoCo diverges at 240 Hz; with 0.01 the
+# joint rates stay below ~100 rad/s (measured: 8 envs x 150 steps of random targets within the limits).
+armature: 0.01
+
 # Every actuated MJCF joint, printed by `python scripts/make_creature_mjcf.py trex --gains`: with tau the largest
-# gravity torque the joint holds in the rest pose, kp = tau / 0.05 rad [N m/rad] (capped where the joint swings a
-# light foot), kd = kp / 10 [N m s/rad], torque_limit = 3 tau [N m, per component]. `limits` [rad] set the
-# action scaling as for the humanoid (hinges: the MJCF ranges).
+# gravity torque the joint holds in the rest pose, kp = tau / 0.05 rad [N m/rad], capped at I (280 rad/s)^2 where
+# the joint swings a light foot (I: its pitch inertia), kd = kp / 10 [N m s/rad], torque_limit = 3 kp 0.05 rad
+# [N m, per component], i.e. 3 tau where kp is not capped. `limits` [rad] set the action scaling as for the humanoid
+# (hinges: the MJCF ranges).
 joints:
   chest:          {kp: 1590, kd: 159, torque_limit: 238, limits: [-0.5, 0.5]}
   neck0:          {kp: 699, kd: 69.9, torque_limit: 105, limits: [-0.6, 0.6]}
@@ -46,10 +52,10 @@ joints:
   tail4:          {kp: 12.8, kd: 1.28, torque_limit: 1.92, limits: [-0.5, 0.5]}
   right_hip:      {kp: 837, kd: 83.7, torque_limit: 126, limits: [-1.5, 1.5]}
   right_knee:     {kp: 2660, kd: 266, torque_limit: 399, limits: [-1.2, 0.8]}
-  right_ankle:    {kp: 1280, kd: 128, torque_limit: 729, limits: [-1, 1]}
+  right_ankle:    {kp: 1280, kd: 128, torque_limit: 192, limits: [-1, 1]}
   left_hip:       {kp: 837, kd: 83.7, torque_limit: 126, limits: [-1.5, 1.5]}
   left_knee:      {kp: 2660, kd: 266, torque_limit: 399, limits: [-1.2, 0.8]}
-  left_ankle:     {kp: 1280, kd: 128, torque_limit: 729, limits: [-1, 1]}
+  left_ankle:     {kp: 1280, kd: 128, torque_limit: 192, limits: [-1, 1]}
 
 end_effectors: [right_ankle, left_ankle, head]
 

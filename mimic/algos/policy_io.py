@@ -1,0 +1,48 @@
+"""Load a trained policy (with its observation normalizer) from a run directory or a checkpoint file."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from mimic.algos.checkpoint import load_checkpoint, load_latest
+from mimic.algos.networks import build_actor_critic
+
+
+@dataclass
+class LoadedPolicy:
+    checkpoint: Path
+    cfg: DictConfig  # the run's resolved config, as saved in the checkpoint
+    actor: torch.nn.Module
+    iteration: int
+    samples: int
+
+
+def load_policy(run_or_checkpoint: str | Path, env, device=None) -> LoadedPolicy:
+    """The actor of ``run_or_checkpoint`` (a run directory: its newest valid checkpoint; or a file), built for
+    ``env``'s observation and action sizes and loaded with the saved weights and normalizer statistics."""
+    target = Path(run_or_checkpoint)
+    if target.is_dir():
+        path, state = load_latest(target, map_location="cpu")
+    elif target.is_file():
+        path, state = target, load_checkpoint(target, map_location="cpu")
+    else:
+        raise FileNotFoundError(f"no run directory or checkpoint at {target}")
+    cfg = OmegaConf.create(state["config"])
+    obs_dim = env.observation_spec["observation"].shape[-1]
+    action_dim = env.action_spec.shape[-1]
+    actor, _, _ = build_actor_critic(obs_dim, action_dim, cfg.algo, action_spec=env.action_spec,
+                                     device=device or env.device)
+    actor.load_state_dict(state["actor"])
+    actor.eval()
+    return LoadedPolicy(path, cfg, actor, int(state["iteration"]), int(state["samples"]))
+
+
+def saved_config(run_or_checkpoint: str | Path) -> DictConfig:
+    """Just the resolved config of a run (to build its env before the policy)."""
+    target = Path(run_or_checkpoint)
+    state = load_latest(target, map_location="cpu")[1] if target.is_dir() else load_checkpoint(target, "cpu")
+    return OmegaConf.create(state["config"])
