@@ -59,13 +59,16 @@ def plot(path: Path, x: str = "samples", out: Path | None = None) -> Path:
     runs = find_runs(path)
     x_key, x_label = X_AXES[x]
     fig, axes = plt.subplots(1, len(PANELS), figsize=(5 * len(PANELS), 4), squeeze=False)
-    for run in runs:
+    labels = [run_label(run, path) for run in runs]
+    # Overrides shared by every job (budgets, sizes) say nothing about the comparison: keep what differs.
+    common = set.intersection(*(set(lab.split()) for lab in labels)) if len(labels) > 1 else set()
+    labels = [" ".join(w for w in lab.split() if w not in common) or lab for lab in labels]
+    for i, (run, label) in enumerate(zip(runs, labels)):
         rows = read_metrics(run / METRICS_FILE)
-        label = run_label(run, path)
         for ax, (y_key, _) in zip(axes[0], PANELS):
             xs, ys = _series(rows, x_key, y_key)
-            if xs:
-                ax.plot(xs, ys, label=label, marker="." if y_key == "eval_nr" else None)
+            # One colour per job in every panel, also when a job has no points in some panel.
+            ax.plot(xs, ys, label=label, color=f"C{i % 10}", marker="." if y_key == "eval_nr" else None)
     for ax, (_, title) in zip(axes[0], PANELS):
         ax.set_xlabel(x_label)
         ax.set_title(title)

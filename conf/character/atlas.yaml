@@ -50,5 +50,23 @@ end_effectors: [right_ankle, left_ankle, right_wrist, left_wrist]
 fall_contact_bodies: [root, chest, right_shoulder, right_elbow, right_wrist, left_shoulder, left_elbow, left_wrist,
                       right_hip, right_knee, left_hip, left_knee]
 
-# skill -> clip (see conf/character/humanoid.yaml). Empty until humanoid clips are retargeted onto Atlas.
-skills: {}
+# How scripts/retarget_clips.py makes Atlas's clips from the humanoid's (mimic.motion.retarget): local joint
+# rotations copied through clip_joints, root path scaled by the leg-length ratio (hip-to-sole 0.93 / 0.881 m, from
+# the MJCFs), hinges clamped to the MJCF ranges, and the root height corrected so a sole touches z = 0 wherever the
+# humanoid's foot is in contact (its lowest sole point below contact_height [m] and slower than contact_speed
+# [m/s]), smoothed by a Gaussian of smooth_time [s] and never leaving a sole below the floor.
+retarget:
+  source: humanoid
+  clips: {atlas_walk: walk, atlas_run: run, atlas_backflip: backflip}  # output clip -> the source's skill
+  feet: [right_ankle, left_ankle]
+  hips: [right_hip, left_hip]
+  contact_height: 0.02
+  contact_speed: 1.0
+  smooth_time: 0.05
+
+# skill -> clip (see conf/character/humanoid.yaml): the humanoid clips retargeted by scripts/retarget_clips.py,
+# in the humanoid3d layout (neck column: identity).
+skills:
+  walk: atlas_walk
+  run: atlas_run
+  backflip: atlas_backflip

@@ -92,6 +92,8 @@ fall_contact_bodies: [root, chest, neck0, neck1, neck2, head, right_shoulder, ri
                       left_wing_elbow, left_wing_wrist, left_wing_tip, tail0, tail1, tail2, tail3, tail4, tail5,
                       right_hip, right_knee, left_hip, left_knee]
 
-# skill -> clip (see conf/character/humanoid.yaml). Empty until the keyframed clips are authored
-# (assets/motions/dragon_walk.txt, dragon_glide.txt).
-skills: {}
+# skill -> clip (see conf/character/humanoid.yaml): keyframed clips written by scripts/author_creature_clips.py
+# from assets/motions/keys/<clip>.yaml.
+skills:
+  walk: dragon_walk
+  glide: dragon_glide

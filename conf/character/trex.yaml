@@ -63,6 +63,7 @@ end_effectors: [right_ankle, left_ankle, head]
 fall_contact_bodies: [root, chest, neck0, neck1, head, right_shoulder, right_elbow, left_shoulder, left_elbow,
                       tail0, tail1, tail2, tail3, tail4, right_hip, right_knee, left_hip, left_knee]
 
-# skill -> clip (see conf/character/humanoid.yaml). Empty until the keyframed clips are authored
-# (assets/motions/trex_walk.txt).
-skills: {}
+# skill -> clip (see conf/character/humanoid.yaml): keyframed clips written by scripts/author_creature_clips.py
+# from assets/motions/keys/<clip>.yaml.
+skills:
+  walk: trex_walk

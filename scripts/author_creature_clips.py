@@ -1,0 +1,61 @@
+"""Write the creatures' keyframed clips from their keys: assets/motions/keys/<name>.yaml -> assets/motions/<name>.txt.
+
+    python scripts/author_creature_clips.py                 # every key file
+    python scripts/author_creature_clips.py trex_walk       # one clip
+
+The keys (key poses at key phases of a cycle, the speed, the feet's stance intervals) are the data a person
+edits; mimic.motion.keyframes interpolates, mirrors and cleans them up into a looping clip in the layout of the
+character's ``clip_layout`` (conf/character/<character>.yaml), and this script checks that layout matches the MJCF's
+joint list before writing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(PROJECT_ROOT))  # run as a plain script from anywhere: mimic is importable from the tree
+
+from mimic.envs.character import load_character  # noqa: E402
+from mimic.motion.clip import CLIP_LAYOUTS  # noqa: E402
+from mimic.motion.keyframes import CreatureModel, author_clip, load_keys, write_clip  # noqa: E402
+
+KEYS_DIR = PROJECT_ROOT / "assets" / "motions" / "keys"
+OUT_DIR = PROJECT_ROOT / "assets" / "motions"
+
+
+def author(keys_path: Path, out_dir: Path) -> Path:
+    keys = load_keys(keys_path)
+    character = load_character(keys.character)
+    model = CreatureModel.from_mjcf(character.mjcf_path)
+    layout = CLIP_LAYOUTS[character.clip_layout]
+    if layout.joint_names != model.joint_names:
+        raise SystemExit(f"{keys.name}: clip layout '{character.clip_layout}' lists {layout.joint_names}, but "
+                         f"{character.mjcf_path} has the joints {model.joint_names}")
+    start = time.perf_counter()
+    clip = author_clip(keys, model)
+    path = write_clip(out_dir / f"{keys.name}.txt", clip, model)
+    print(f"wrote {path}: {clip.joint_q.shape[0]} frames, {keys.cycle_s:g} s cycle at {keys.speed:g} m/s; "
+          f"stance feet within {100 * clip.max_stance_error:.2f} cm of their plants, lowest sole "
+          f"{100 * clip.min_sole_height:+.2f} cm ({time.perf_counter() - start:.1f} s)")
+    return path
+
+
+def main() -> None:
+    available = sorted(p.stem for p in KEYS_DIR.glob("*.yaml"))
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("names", nargs="*", metavar="NAME", help=f"clips to write, of {available} (default: all)")
+    ap.add_argument("--out-dir", type=Path, default=OUT_DIR)
+    args = ap.parse_args()
+    unknown = sorted(set(args.names) - set(available))
+    if unknown:
+        ap.error(f"no keys for {unknown} in {KEYS_DIR}; available: {available}")
+    for name in args.names or available:
+        author(KEYS_DIR / f"{name}.yaml", args.out_dir)
+
+
+if __name__ == "__main__":
+    main()
