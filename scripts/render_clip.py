@@ -15,9 +15,7 @@ import time
 import torch
 
 from mimic.envs.character import load_character
-from mimic.motion.clip import load_clip
-from mimic.motion.library import MotionLibrary
-from mimic.motion.skeleton import Skeleton
+from mimic.envs.factory import build_library
 from mimic.render import BACKENDS, render_video
 
 
@@ -25,10 +23,7 @@ def clip_joint_q(character_name: str, clip: str | None, skill: str, seconds: flo
     """(character, [T, num_coords] joint coordinates of the clip sampled at ``fps`` for ``seconds``)."""
     character = load_character(character_name)
     path = clip if clip is not None else character.skill_clip_path(skill)
-    skeleton = Skeleton.from_mjcf(character.mjcf_path)
-    joint_map = {clip_joint: character.body_names[character.joint_body_ids[j]]
-                 for clip_joint, j in character.clip_joint_map.items()}
-    library = MotionLibrary([load_clip(path)], skeleton, joint_map)
+    library = build_library(character, [str(path)], "cpu")
     num_frames = max(1, round(seconds * fps))
     times = torch.arange(num_frames, dtype=torch.float64) / fps
     state = library.sample(torch.zeros(num_frames, dtype=torch.long), times)

@@ -307,7 +307,8 @@ def test_end_effectors_and_fall_bodies(name, character):
     assert fall == set(character.body_names) - set(FEET[name])
     ee = [character.body_names[i] for i in character.end_effector_ids]
     assert set(FEET[name]) <= set(ee)
-    assert character.skills == {}
+    for skill in character.skills:  # every configured skill names a clip file that exists
+        assert character.skill_clip_path(skill).is_file(), skill
 
 
 @pytest.mark.parametrize("name", ["trex", "dragon"])

@@ -65,9 +65,10 @@ __all__ = [
 ROOT_CHANNELS = ("height", "sway", "pitch", "roll", "yaw")  # metres, metres, degrees, degrees, degrees
 SOURCE_SIDE, TARGET_SIDE = "left_", "right_"  # keys are authored on the left; the right is mirrored
 
-# Clean-up weights (squared metres / radians). Contact residuals dominate: 1 cm off costs as much as bending a
-# leg joint 0.3 rad away from its key, so the keys give way wherever the feet need it.
-CONTACT_WEIGHT = 1.0e4
+# Clean-up weights (per squared metre / radian). Contact residuals dominate: a sole corner 1 mm off its target
+# costs as much as bending a leg joint 0.3 rad away from its key, so the keys give way wherever the feet need it
+# (at 1e4, the smoothing still let stance feet creep ~1.5 mm per frame just before lift-off: measured).
+CONTACT_WEIGHT = 1.0e5
 DELTA_WEIGHT = 1.0  # per rad^2 of leg-joint correction
 ROOT_DELTA_WEIGHT = 10.0  # per m^2 of root-height correction
 SMOOTH_WEIGHT = 30.0  # per (rad or m)^2 of the corrections' second difference between frames

@@ -23,9 +23,9 @@ keys:
   - phase: 0.3
     joints: {left_hip: [0, 0, 0], left_knee: -10, left_ankle: [0, 0, 0]}
   - phase: 0.6
-    joints: {left_hip: [0, 17, 0], left_knee: -14, left_ankle: [0, 20, 0], left_shoulder: [0, -8, 0], left_elbow: 40}
+    joints: {left_hip: [0, 17, 0], left_knee: -14, left_ankle: [0, 10, 0], left_shoulder: [0, -8, 0], left_elbow: 40}
   - phase: 0.8
-    joints: {left_hip: [0, -12, 0], left_knee: -50, left_ankle: [0, 15, 0]}
+    joints: {left_hip: [0, -12, 0], left_knee: -50, left_ankle: [0, -25, 0]}
 
   # Body: the pelvis bobs twice a cycle and leans/sways over the stance foot; the neck counter-pitches so the
   # head stays level; the tail wags once a cycle as a wave running back, each segment 0.1 cycle behind the last.
