@@ -15,7 +15,7 @@ resume: null  # a run directory or a checkpoint file to continue from
 run_dir: null  # null: Hydra's output directory (or, when resuming, the resumed run's directory)
 
 env:
-  num_envs: 32  # CPU default; GPU runs use thousands
+  num_envs: 64  # CPU default (two MuJoCo shards of 32); GPU runs use thousands
   device: cpu
   rsi: true  # reference state initialisation
   et: true  # early termination
@@ -28,7 +28,7 @@ env:
   num_workers: 1
 
 train:
-  steps_per_env: 64  # T; one iteration = num_envs * T samples (2048 on the CPU default)
+  steps_per_env: 32  # T; one iteration = num_envs * T samples (2048 on the CPU default)
   max_iterations: null
   max_samples: null
   max_wall_seconds: null

@@ -17,13 +17,16 @@ actor_lr_min: 1.0e-7
 actor_lr_max: 1.0e-3
 critic_lr: 1.0e-3
 adam_eps: 1.0e-5
-num_epochs: 5
+num_epochs: 3  # passes over each batch; 3 keeps the CPU update at ~1/3 of an iteration
 num_minibatches: 4  # minibatch = num_envs * steps_per_env / num_minibatches
 max_grad_norm: 1.0  # separately for actor and critic
-desired_kl: 0.01  # per minibatch: actor lr /1.5 when KL > 2x this, x1.5 when KL < 1/2 of it; null = fixed actor_lr
+desired_kl: 0.03  # per minibatch: actor lr /1.5 when KL > 2x this, x1.5 when KL < 1/2 of it; null = fixed actor_lr
 actor_hidden: [1024, 512]  # paper
 critic_hidden: [1024, 512]  # paper
-action_std: 0.05  # std of the Gaussian policy, in normalised action units ([-1, 1])
+# std of the Gaussian policy in normalised action units ([-1, 1]). Measured on the CPU walk (32 envs x 64 steps,
+# 5 epochs): the paper's 0.05 with desired_kl 0.01 took episode length 13 -> 20 in 377k samples, 0.1 with
+# desired_kl 0.03 took it 15 -> 27 in 108k. Set 0.05 for the paper's value.
+action_std: 0.1
 learn_std: false  # paper: fixed std
 actor_out_init: 0.01  # last actor layer weights ~ U(-0.01, 0.01): initial actions near 0
 obs_norm_clip: 5.0  # clamp normalised observations at +-5 std

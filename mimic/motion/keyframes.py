@@ -41,7 +41,7 @@ import torch
 import yaml
 
 from mimic.motion import rotations as rot
-from mimic.motion.skeleton import BALL, HINGE, Skeleton
+from mimic.motion.skeleton import BALL, FIXED, HINGE, Skeleton
 
 __all__ = [
     "ROOT_CHANNELS",
@@ -425,7 +425,7 @@ def _joint_q(model: CreatureModel, values: torch.Tensor, root_pos: torch.Tensor,
         a, b = cols[name]
         parts[body] = rot.quat_from_rotvec(values[:, a:b]) if kind == BALL else values[:, a:b]
     parts[0] = torch.cat([root_pos, root_rot], 1)
-    missing = [sk.body_names[b] for b, p in enumerate(parts) if p is None and sk.joint_types[b] != "fixed"]
+    missing = [sk.body_names[b] for b, p in enumerate(parts) if p is None and sk.joint_types[b] != FIXED]
     if missing:
         raise KeyframeError(f"bodies {missing} have joints the model does not list")
     return torch.cat([p for p in parts if p is not None], 1)
