@@ -37,7 +37,7 @@ class EnvCfg:
     eval_horizon_s: float = 10.0  # evaluation episode length (looping clips)
     layout: str = "auto"
     shard_size: int = 32
-    num_workers: int = 1  # processes for CPU stepping
+    sim_threads: int = 1  # CPU: threads stepping the MuJoCo shards in parallel (mj_step releases the GIL)
 
 
 @dataclass

@@ -8,6 +8,7 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
+from mimic.algos.distributed import SingleProcess, mean_over_ranks, standardize, unique_params
 from mimic.algos.networks import action_std
 from mimic.config import Estimator
 
@@ -95,10 +96,21 @@ class AdaptiveKL:
 
 
 class PPOUpdater:
-    """Runs the minibatch epochs of one PPO iteration and returns averaged metrics."""
+    """Runs the minibatch epochs of one PPO iteration and returns averaged metrics.
 
-    def __init__(self, actor, critic, loss: ClipPPOLoss, optimizer, algo_cfg):
+    With a distributed ``ctx`` (``mimic.algos.distributed``) each rank runs the same number of minibatch steps on
+    its own data; gradients are averaged over ranks after backward, the KL is averaged before the lr decision and
+    advantages are standardised over the union of the ranks' minibatches (instead of inside the loss), so all
+    ranks take identical steps. The returned metrics are averaged over ranks.
+    """
+
+    def __init__(self, actor, critic, loss: ClipPPOLoss, optimizer, algo_cfg, ctx: SingleProcess | None = None):
         self.actor, self.critic, self.loss, self.optimizer = actor, critic, loss, optimizer
+        self.ctx = ctx or SingleProcess()
+        # Across ranks the loss's own per-minibatch normalisation would use local statistics only.
+        self.standardize_advantage = self.ctx.enabled and bool(loss.normalize_advantage)
+        if self.standardize_advantage:
+            loss.normalize_advantage = False
         self.num_epochs = int(algo_cfg.num_epochs)
         self.num_minibatches = int(algo_cfg.num_minibatches)
         self.max_grad_norm = algo_cfg.max_grad_norm
@@ -109,6 +121,7 @@ class PPOUpdater:
         )
         self._actor_params = [p for p in actor.parameters() if p.requires_grad]
         self._critic_params = [p for p in critic.parameters() if p.requires_grad]
+        self._all_params = unique_params(self._actor_params, self._critic_params)
 
     def update(self, data: TensorDictBase) -> dict[str, float]:
         """``data``: [N, T] batch with advantage / value_target already computed."""
@@ -121,8 +134,11 @@ class PPOUpdater:
             perm = torch.randperm(n, device=flat.device)
             for start in range(0, n - mb + 1, mb):
                 batch = flat[perm[start : start + mb]]
+                if self.standardize_advantage:
+                    key = self.loss.tensor_keys.advantage
+                    batch.set(key, standardize(batch.get(key), self.ctx))
                 out = self.loss(batch)
-                kl = kl_estimate(out).detach()
+                kl = self.ctx.all_reduce(kl_estimate(out).detach(), op="mean")
                 if self.kl_schedule is not None:  # before the step, as rsl_rl: this step already uses the new lr
                     self.kl_schedule.step(self.optimizer.param_groups[0], float(kl))
                 total = out["loss_objective"] + out["loss_critic"]
@@ -130,6 +146,7 @@ class PPOUpdater:
                     total = total + out["loss_entropy"]
                 self.optimizer.zero_grad(set_to_none=True)
                 total.backward()
+                self.ctx.average_gradients_(self._all_params)
                 grad_norms = self._clip_grads()
                 self.optimizer.step()
                 step_metrics = {
@@ -148,6 +165,7 @@ class PPOUpdater:
         metrics = {key: float(value) / count for key, value in sums.items()}
         # Of the critic before this update (the values the estimator used): how well it predicted these returns.
         metrics["explained_variance"] = float(explained_variance(flat["value_target"], flat["state_value"]))
+        metrics = mean_over_ranks(metrics, self.ctx)
         metrics["action_std"] = float(action_std(self.actor).mean())
         metrics["actor_lr"] = float(self.optimizer.param_groups[0]["lr"])
         return metrics

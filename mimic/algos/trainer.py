@@ -5,6 +5,12 @@ the counters, the global RNG states, the per-env episode step counters, the coll
 when the env offers them (``get_resume_state()`` / ``set_resume_state(state)``), the env's internal state and RNG.
 With all of these the iteration after a resume reproduces the one of an uninterrupted run bit for bit.
 An env without that protocol is reset on resume (training continues, but not bit-identically).
+
+Data-parallel (``torchrun``, see ``mimic.algos.distributed``): ``env.num_envs`` envs per rank, seeded
+``seed + rank``; one iteration is ``world_size * num_envs * steps_per_env`` samples and ``samples`` counts all
+ranks. Only rank 0 logs, evaluates and writes checkpoints, which hold rank 0's state. On resume (with any world
+size) every rank loads the networks, optimizer and counters; rank 0 also restores its RNG, env and collector
+state, while the other ranks start their envs from a reset with fresh RNG streams.
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ from mimic.algos.checkpoint import (
     restore_rng,
     save_checkpoint,
 )
+from mimic.algos.distributed import SingleProcess, agreed_choice, update_normalizer
 from mimic.algos.evaluate import evaluate
 from mimic.algos.logger import RunLogger
 from mimic.algos.networks import OBS_KEY, build_actor_critic
@@ -45,6 +52,7 @@ EnvFn = Callable[..., EnvBase]  # env_fn(num_envs=..., eval_mode=..., seed=...) 
 _PROBLEM_SECTIONS = ("env", "algo", "character", "skill", "task", "reward", "seed")
 # Metrics that depend on wall-clock time (excluded from exact-reproducibility comparisons).
 TIME_METRICS = ("wall_s", "samples_per_s", "time_collect_s", "time_update_s", "time_eval_s")
+_STOP_REASONS = (None, "max_iterations", "max_samples", "max_wall_seconds", "interrupted")
 
 
 def seed_everything(seed: int) -> None:
@@ -76,13 +84,16 @@ class Trainer:
         env_fn: ``env_fn(num_envs=..., eval_mode=..., seed=...)``; ``eval_mode=True`` gives the evaluation env
             (RSI off, starts at the clip start, horizon ``eval_horizon_steps``).
         run_dir: where logs and checkpoints go; default ``cfg.run_dir``, else the resumed run's directory.
-        progress: show a tqdm bar.
+        progress: show a tqdm bar (rank 0 only).
+        ctx: the distributed context (``mimic.algos.distributed.init_distributed()``); default: one process.
     """
 
-    def __init__(self, cfg, env_fn: EnvFn, run_dir: str | os.PathLike | None = None, progress: bool = True):
+    def __init__(self, cfg, env_fn: EnvFn, run_dir: str | os.PathLike | None = None, progress: bool = True,
+                 ctx: SingleProcess | None = None):
         self.cfg = cfg
         self.env_fn = env_fn
-        self.progress = progress
+        self.ctx = ctx or SingleProcess()
+        self.progress = progress and self.ctx.is_main
         resume_state = None
         resumed_dir = None
         self.resumed_from: Path | None = None
@@ -98,12 +109,14 @@ class Trainer:
                 f"{self.run_dir} already holds checkpoints; pass resume={self.run_dir} to continue that run "
                 "or choose another run_dir"
             )
-        self.run_dir.mkdir(parents=True, exist_ok=True)
+        if self.ctx.is_main:
+            self.run_dir.mkdir(parents=True, exist_ok=True)
 
-        seed_everything(int(cfg.seed))
+        rank_seed = int(cfg.seed) + self.ctx.rank
+        seed_everything(rank_seed)
         # Decaying states reach denormal floats, which made CPU physics steps ~5x slower (notes/torchrl.md).
         torch.set_flush_denormal(True)
-        self.env = env_fn(num_envs=cfg.env.num_envs, eval_mode=False, seed=int(cfg.seed))
+        self.env = env_fn(num_envs=cfg.env.num_envs, eval_mode=False, seed=rank_seed)
         self.device = self.env.device
         self.num_envs = int(self.env.batch_size.numel())
         self.steps_per_env = int(cfg.train.steps_per_env)
@@ -114,7 +127,7 @@ class Trainer:
         )
         self.loss = make_loss(self.actor, self.critic, cfg.algo)
         self.optimizer = make_optimizer(self.actor, self.critic, cfg.algo)
-        self.updater = PPOUpdater(self.actor, self.critic, self.loss, self.optimizer, cfg.algo)
+        self.updater = PPOUpdater(self.actor, self.critic, self.loss, self.optimizer, cfg.algo, ctx=self.ctx)
         self.collector = Collector(
             self.env,
             self.actor,
@@ -135,13 +148,17 @@ class Trainer:
         if resume_state is not None:
             self._load(resume_state)
             self._saved_iteration = self.iteration
-        self.logger = RunLogger(
-            self.run_dir,
-            resume_iteration=self.iteration if resume_state is not None else None,
-            resume_samples=self.samples if resume_state is not None else None,
-        )
-        with open(self.run_dir / "config.yaml", "w") as f:
-            f.write(OmegaConf.to_yaml(OmegaConf.create(config_to_container(cfg))))
+        # Ranks seeded differently built different initial weights: all start from rank 0's.
+        self.ctx.broadcast_(list(self.actor.state_dict().values()) + list(self.critic.state_dict().values()))
+        self.logger: RunLogger | None = None
+        if self.ctx.is_main:
+            self.logger = RunLogger(
+                self.run_dir,
+                resume_iteration=self.iteration if resume_state is not None else None,
+                resume_samples=self.samples if resume_state is not None else None,
+            )
+            with open(self.run_dir / "config.yaml", "w") as f:
+                f.write(OmegaConf.to_yaml(OmegaConf.create(config_to_container(cfg))))
 
     # ----------------------------------------------------------------------------------------------- state
     def state_dict(self) -> dict:
@@ -159,12 +176,13 @@ class Trainer:
             "episode_steps": self.episode_steps.clone(),
             "collector_carrier": self.collector._carrier.to_dict(),
             "env_state": env_state,
+            "world_size": self.ctx.world_size,
         }
 
     def _load(self, state: dict) -> None:
         diff = [d for s in _PROBLEM_SECTIONS
                 for d in _flat_diff({s: state["config"].get(s)}, {s: config_to_container(self.cfg).get(s)})]
-        if diff:
+        if diff and self.ctx.is_main:
             warnings.warn("resuming with a config that differs from the checkpoint's: " + "; ".join(diff),
                           RuntimeWarning, stacklevel=3)
         self.actor.load_state_dict(state["actor"])
@@ -173,6 +191,11 @@ class Trainer:
         self.iteration = int(state["iteration"])
         self.samples = int(state["samples"])
         self.wall_time = float(state["wall_time"])
+        if not self.ctx.is_main:
+            # The checkpoint holds rank 0's env, collector and RNG state: this rank keeps the env it reset, with
+            # streams of its own (seeded by rank and iteration, so they differ from those of the run's start).
+            seed_everything((int(self.cfg.seed) + self.ctx.rank) * 1_000_003 + self.iteration)
+            return
         if state.get("env_state") is not None and callable(getattr(self.env, "set_resume_state", None)):
             self.env.set_resume_state(state["env_state"])
             carrier = TensorDict(state["collector_carrier"], batch_size=self.env.batch_size).to(self.device)
@@ -184,7 +207,11 @@ class Trainer:
         # Last, so that building the modules / collector above cannot shift the streams.
         restore_rng(state["rng"])
 
-    def save(self) -> Path:
+    def save(self) -> Path | None:
+        """Write a checkpoint (rank 0; other ranks write nothing and return None)."""
+        if not self.ctx.is_main:
+            self._saved_iteration = self.iteration
+            return None
         path = save_checkpoint(self.run_dir, self.state_dict(), keep=self.cfg.train.keep_checkpoints)
         self._saved_iteration = self.iteration
         return path
@@ -202,6 +229,19 @@ class Trainer:
             length_sum = length_sum + (steps * done[:, k]).sum()
             steps = torch.where(done[:, k], torch.zeros_like(steps), steps)
         self.episode_steps = steps
+        if self.ctx.enabled:  # statistics of all ranks' episodes
+            reward = data["next", "reward"]
+            totals = self.ctx.all_reduce(torch.stack([
+                reward.double().sum(), torch.tensor(float(reward.numel()), dtype=torch.float64, device=reward.device),
+                done.sum().double(), length_sum.double(), terminated.sum().double()]))
+            reward_sum, reward_count, finished, length_sum, terminated = totals.tolist()
+            finished = int(finished)
+            return {
+                "reward_mean": reward_sum / reward_count,
+                "episodes_finished": finished,
+                "episode_length_mean": length_sum / finished if finished else math.nan,
+                "terminated_fraction": terminated / finished if finished else math.nan,
+            }
         finished = int(done.sum())
         return {
             "reward_mean": float(data["next", "reward"].mean()),
@@ -215,12 +255,12 @@ class Trainer:
         data = next(self._batches)
         t1 = time.perf_counter()
         episodes = self._episode_stats(data)
-        self.normalizer.update(data[OBS_KEY])
+        update_normalizer(self.normalizer, data[OBS_KEY], self.ctx)
         refresh_log_prob(self.actor, self.loss, data)
         compute_advantages(self.loss, data)
         losses = self.updater.update(data)
         t2 = time.perf_counter()
-        frames = data.numel()
+        frames = data.numel() * self.ctx.world_size
         self.iteration += 1
         self.samples += frames
         self.wall_time += t2 - t0
@@ -249,6 +289,11 @@ class Trainer:
 
     # ------------------------------------------------------------------------------------------------ loop
     def _should_stop(self) -> str | None:
+        """The stop reason, agreed by all ranks (a rank that stops alone would leave the others waiting)."""
+        reason = self._local_stop_reason()
+        return _STOP_REASONS[agreed_choice(_STOP_REASONS.index(reason), self.ctx)]
+
+    def _local_stop_reason(self) -> str | None:
         t = self.cfg.train
         if self._stop_requested:
             return "interrupted"
@@ -264,7 +309,8 @@ class Trainer:
         if self._stop_requested:
             raise KeyboardInterrupt
         self._stop_requested = True
-        tqdm.write("Ctrl-C: finishing this iteration and saving a checkpoint (press again to abort without saving)")
+        if self.ctx.is_main:
+            tqdm.write("Ctrl-C: finishing this iteration and saving a checkpoint (press again to abort without saving)")
 
     def run(self) -> dict:
         """Train until a stop condition (or Ctrl-C); returns the last iteration's metrics with ``stop_reason``."""
@@ -272,7 +318,8 @@ class Trainer:
         previous_handler = None
         if threading.current_thread() is threading.main_thread():
             previous_handler = signal.signal(signal.SIGINT, self._on_sigint)
-        total = t.max_samples or (t.max_iterations * self.num_envs * self.steps_per_env if t.max_iterations else None)
+        per_iteration = self.ctx.world_size * self.num_envs * self.steps_per_env
+        total = t.max_samples or (t.max_iterations * per_iteration if t.max_iterations else None)
         bar = tqdm(total=total, initial=self.samples, unit="samples", unit_scale=True, disable=not self.progress,
                    dynamic_ncols=True)
         last: dict = {}
@@ -281,29 +328,32 @@ class Trainer:
         try:
             while reason is None:
                 metrics = self.train_iteration()
-                if t.eval_every and self.iteration % t.eval_every == 0:
+                if t.eval_every and self.iteration % t.eval_every == 0 and self.ctx.is_main:
                     t_eval = time.perf_counter()
                     metrics.update(self.evaluate())
                     metrics["time_eval_s"] = time.perf_counter() - t_eval
                     last_nr = metrics["eval_nr"]
-                self.logger.log(metrics, step=self.samples)
+                if self.logger is not None:
+                    self.logger.log(metrics, step=self.samples)
                 last = metrics
                 bar.update(metrics["samples"] - bar.n)
                 bar.set_postfix(it=self.iteration, sps=f"{metrics['samples_per_s']:.0f}",
                                 reward=f"{metrics['reward_mean']:.3f}", NR=f"{last_nr:.3f}")
-                if t.log_every and self.iteration % t.log_every == 0:
+                if t.log_every and self.iteration % t.log_every == 0 and self.ctx.is_main:
                     tqdm.write(self._summary_line(metrics))
                 if t.checkpoint_every and self.iteration % t.checkpoint_every == 0:
                     self.save()
                 reason = self._should_stop()
             if self._saved_iteration != self.iteration:
                 self.save()
+            self.ctx.barrier()  # the run ends on every rank once rank 0's last checkpoint is on disk
         finally:
             bar.close()
-            self.logger.close()
+            if self.logger is not None:
+                self.logger.close()
             if previous_handler is not None:
                 signal.signal(signal.SIGINT, previous_handler)
-        if reason == "interrupted":
+        if reason == "interrupted" and self.ctx.is_main:
             tqdm.write(f"stopped by Ctrl-C at iteration {self.iteration}; checkpoint in {self.run_dir}")
         return {**last, "stop_reason": reason, "iteration": self.iteration, "samples": self.samples}
 

@@ -43,6 +43,7 @@ class EnvSettings:
     eval_horizon_s: float = 10.0  # evaluation episode length for looping clips
     layout: str = "auto"
     shard_size: int = 32
+    sim_threads: int = 1
     max_body_speed: float = 100.0  # m/s; faster than this is a physics failure, not motion
     seed: int = 0
 
@@ -71,7 +72,7 @@ class MimicEnv(EnvBase):
         self.sim = Simulator(
             str(character.mjcf_path), n, device=str(device), sim_dt=1.0 / (settings.policy_hz * settings.substeps),
             substeps=settings.substeps, kp=character.kp, kd=character.kd, torque_limit=character.torque_limit,
-            layout=settings.layout, shard_size=settings.shard_size,
+            layout=settings.layout, shard_size=settings.shard_size, threads=settings.sim_threads,
             contact_bodies=list(character.fall_contact_body_ids), armature=character.armature,
         )
         self.layout = JointLayout.from_types(character.joint_types, character.joint_names, device=device)
