@@ -25,7 +25,7 @@ env:
   eval_horizon_s: 10.0  # evaluation episode length for looping clips
   layout: auto
   shard_size: 32
-  sim_threads: 1  # CPU: threads that step the MuJoCo shards (2 uses both cores of a 2-core box)
+  sim_threads: 2  # CPU: threads that step the MuJoCo shards in parallel (mj_step releases the GIL)
 
 train:
   steps_per_env: 32  # T; one iteration = num_envs * T samples (2048 on the CPU default)

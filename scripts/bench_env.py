@@ -71,7 +71,8 @@ def main() -> None:
     sync = torch.cuda.synchronize if cuda else (lambda: None)
     cfg = compose(args.device, args.overrides)
     print(f"device={args.device} substeps={cfg.env.substeps} policy_hz={cfg.env.policy_hz} "
-          f"layout={cfg.env.layout} shard_size={cfg.env.shard_size} threads={args.threads}")
+          f"layout={cfg.env.layout} shard_size={cfg.env.shard_size} sim_threads={cfg.env.sim_threads} "
+          f"torch_threads={args.threads}; the bare baseline steps the shards one after another")
     for n in sizes:
         steps = args.steps or (200 if cuda else max(20, min(300, 6000 // n)))
         t0 = time.perf_counter()

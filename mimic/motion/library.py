@@ -187,6 +187,11 @@ class MotionLibrary:
             [qd, body_lin_vel.reshape(n, -1), body_ang_vel.reshape(n, -1), com_vel], 1
         ).contiguous()
         self._lin_split = (3, len(hinge_cols), 3 * nb, 3)
+        # Maps a per-sample ground-plane shift (x, y) onto every x/y column of the lerped block at once.
+        pattern = torch.zeros(2, self._n_lin, device=self.device)
+        for start in [0] + [3 + len(hinge_cols) + 3 * b for b in range(nb)] + [self._n_lin - 3]:
+            pattern[0, start], pattern[1, start + 1] = 1.0, 1.0
+        self._shift_pattern = pattern
         self._vel_split = (sk.num_dofs, 3 * nb, 3 * nb, 3)
 
     # ------------------------------------------------------------------ queries
@@ -234,7 +239,9 @@ class MotionLibrary:
         nq = 4 * self._n_quats
         quats = _slerp_component_major(p0[:, :nq].view(n, 4, -1), p1[:, :nq].view(n, 4, -1), w)
         quats = quats.transpose(1, 2)  # [n, n_quats, 4]
-        root_pos, hinges, body_pos, com = torch.lerp(p0[:, nq:], p1[:, nq:], w).split(self._lin_split, 1)
+        shift = self._cycle_shift[clip_ids] * cycles.float()[:, None]
+        lin = torch.addmm(torch.lerp(p0[:, nq:], p1[:, nq:], w), shift, self._shift_pattern)
+        root_pos, hinges, body_pos, com = lin.split(self._lin_split, 1)
         joint_q = torch.cat([root_pos, quats[:, : 1 + nbq].reshape(n, -1), hinges], 1)
         joint_q = joint_q.index_select(1, self._joint_q_perm)
         # Body poses interpolate the per-frame FK; between frames this differs from FK of the interpolated joints
@@ -242,10 +249,6 @@ class MotionLibrary:
         body_pos = body_pos.reshape(n, nb, 3)
         body_rot = quats[:, 1 + nbq :].contiguous()
 
-        shift = self._cycle_shift[clip_ids] * cycles.float()[:, None]
-        joint_q[:, 0:2] += shift
-        body_pos[..., 0:2] += shift[:, None]
-        com[:, 0:2] += shift
         qd, body_lin_vel, body_ang_vel, com_vel = self._vel_table.index_select(0, f).split(self._vel_split, 1)
         return CharacterState(
             root_pos=joint_q[:, 0:3],
