@@ -20,12 +20,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import mujoco
 import torch
 from omegaconf import DictConfig, OmegaConf
 
 from mimic import ASSETS_DIR, CONF_DIR, PROJECT_ROOT
 from mimic.motion.clip import CLIP_LAYOUTS
+from mimic.motion.skeleton import Skeleton
 
 CHARACTER_CONF_DIR = CONF_DIR / "character"
 
@@ -38,67 +38,10 @@ _REQUIRED_KEYS = ("name", "mjcf", "clip_layout", "clip_joints", "joints", "end_e
 _GAIN_KEYS = ("kp", "kd", "torque_limit", "limits")
 
 
-@dataclass(frozen=True)
-class MjcfStructure:
-    """What the simulation needs to know about an MJCF's kinematic tree (bodies in depth-first XML order)."""
-
-    body_names: tuple[str, ...]
-    body_parents: tuple[int, ...]  # -1 for the root
-    body_joint_types: tuple[str, ...]  # 'free' | 'ball' | 'hinge' | 'fixed' (no joint: welded to its parent)
-    body_joint_names: tuple[str | None, ...]
-    body_offsets: torch.Tensor  # [B, 3] body origin in the parent's frame (root: its initial world position)
-    body_masses: torch.Tensor  # [B]
-    body_coms: torch.Tensor  # [B, 3] centre of mass in the body frame
-    joint_axes: dict[str, tuple[float, float, float]]  # hinge joint -> axis in its body frame
-
-
-def parse_mjcf(path: Path) -> MjcfStructure:
-    """Read the kinematic tree of an MJCF with MuJoCo's own compiler (so defaults and includes resolve)."""
-    model = mujoco.MjModel.from_xml_path(str(path))
-    type_names = {
-        int(mujoco.mjtJoint.mjJNT_FREE): "free",
-        int(mujoco.mjtJoint.mjJNT_BALL): "ball",
-        int(mujoco.mjtJoint.mjJNT_HINGE): "hinge",
-    }
-    names, parents, joint_types, joint_names, axes = [], [], [], [], {}
-    for b in range(1, model.nbody):  # body 0 is MuJoCo's world
-        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)
-        if not name:
-            raise ValueError(f"{path}: body {b} has no name; every body needs one")
-        names.append(name)
-        parents.append(int(model.body_parentid[b]) - 1)
-        n_jnt = int(model.body_jntnum[b])
-        if n_jnt == 0:
-            joint_types.append("fixed")
-            joint_names.append(None)
-            continue
-        if n_jnt > 1:
-            raise ValueError(f"{path}: body '{name}' has {n_jnt} joints; one joint per body is supported")
-        j = int(model.body_jntadr[b])
-        kind = type_names.get(int(model.jnt_type[j]))
-        if kind is None:
-            raise ValueError(f"{path}: joint of body '{name}' is a slide joint, which is not supported")
-        joint_name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
-        if not joint_name:
-            raise ValueError(f"{path}: the joint of body '{name}' has no name")
-        if any(model.jnt_pos[j] != 0.0):
-            raise ValueError(f"{path}: joint '{joint_name}' is not at its body origin (pos must be 0 0 0)")
-        joint_types.append(kind)
-        joint_names.append(joint_name)
-        if kind == "hinge":
-            axes[joint_name] = tuple(float(a) for a in model.jnt_axis[j])
-    if joint_types[0] != "free" or "free" in joint_types[1:]:
-        raise ValueError(f"{path}: the first body must have the only free joint (a floating root)")
-    return MjcfStructure(
-        body_names=tuple(names),
-        body_parents=tuple(parents),
-        body_joint_types=tuple(joint_types),
-        body_joint_names=tuple(joint_names),
-        body_offsets=torch.tensor(model.body_pos[1:], dtype=torch.float32),
-        body_masses=torch.tensor(model.body_mass[1:], dtype=torch.float32),
-        body_coms=torch.tensor(model.body_ipos[1:], dtype=torch.float32),
-        joint_axes=axes,
-    )
+def parse_mjcf(path: Path) -> Skeleton:
+    """The kinematic tree of an MJCF (MuJoCo's own compiler resolves defaults and includes); bad trees raise
+    ``SkeletonError`` (a ValueError) naming the body or joint."""
+    return Skeleton.from_mjcf(path)
 
 
 @dataclass(frozen=True)
@@ -109,7 +52,7 @@ class Character:
     name: str
     mjcf_path: Path
     clip_layout: str
-    structure: MjcfStructure
+    structure: Skeleton  # bodies, parents, joint types, hinge axes, masses, COMs: all from the MJCF
     joint_names: tuple[str, ...]  # actuated joints, MJCF order
     joint_types: tuple[str, ...]  # 'ball' | 'hinge'
     joint_body_ids: tuple[int, ...]  # body driven by each actuated joint
@@ -134,23 +77,23 @@ class Character:
 
     @property
     def body_parents(self) -> tuple[int, ...]:
-        return self.structure.body_parents
+        return self.structure.parents
 
     @property
     def body_joint_types(self) -> tuple[str, ...]:
-        return self.structure.body_joint_types
+        return self.structure.joint_types
 
     @property
     def body_offsets(self) -> torch.Tensor:
-        return self.structure.body_offsets
+        return self.structure.local_pos
 
     @property
     def body_masses(self) -> torch.Tensor:
-        return self.structure.body_masses
+        return self.structure.body_mass
 
     @property
     def body_coms(self) -> torch.Tensor:
-        return self.structure.body_coms
+        return self.structure.body_com
 
     # ----- sizes
     @property
@@ -184,7 +127,7 @@ class Character:
 
     @property
     def total_mass(self) -> float:
-        return float(self.structure.body_masses.sum())
+        return self.structure.total_mass
 
     # ----- lookups
     def body_index(self, body: str) -> int:
@@ -267,7 +210,7 @@ def character_from_config(cfg: Mapping[str, Any]) -> Character:
         raise FileNotFoundError(f"{label}: mjcf: file not found: {mjcf_path}")
     structure = parse_mjcf(mjcf_path)
 
-    actuated = [(b, n, t) for b, (n, t) in enumerate(zip(structure.body_joint_names, structure.body_joint_types))
+    actuated = [(b, n, t) for b, (n, t) in enumerate(zip(structure.joint_names, structure.joint_types))
                 if t in JOINT_ACTIONS]
     joint_names = tuple(n for _, n, _ in actuated)
     joint_types = tuple(t for _, _, t in actuated)
@@ -300,8 +243,7 @@ def character_from_config(cfg: Mapping[str, Any]) -> Character:
         joint_names=joint_names,
         joint_types=joint_types,
         joint_body_ids=tuple(b for b, _, _ in actuated),
-        joint_axes=torch.tensor([structure.joint_axes.get(n, (0.0, 0.0, 0.0)) for n in joint_names],
-                                dtype=torch.float32),
+        joint_axes=structure.hinge_axis[[b for b, _, _ in actuated]].clone(),
         joint_coord_starts=tuple(coord_starts),
         joint_dof_starts=tuple(dof_starts),
         joint_action_starts=tuple(action_starts),
@@ -343,7 +285,7 @@ def _validated_gains(joints_cfg: Mapping, joint_names: tuple[str, ...], label: s
     return gains
 
 
-def _body_ids(bodies, key: str, structure: MjcfStructure, label: str) -> tuple[int, ...]:
+def _body_ids(bodies, key: str, structure: Skeleton, label: str) -> tuple[int, ...]:
     ids = []
     for body in bodies:
         if body not in structure.body_names:

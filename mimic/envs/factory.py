@@ -13,7 +13,6 @@ from mimic.envs.mimic_env import EnvSettings, MimicEnv
 from mimic.envs.tasks import make_task
 from mimic.motion.clip import CLIP_LAYOUTS, load_clip
 from mimic.motion.library import MotionLibrary
-from mimic.motion.skeleton import Skeleton
 
 
 def _plain(cfg: Any) -> Any:
@@ -37,7 +36,7 @@ def build_library(character: Character, clip_files: list[str], device: str) -> M
     layout = CLIP_LAYOUTS[character.clip_layout]
     clips = [load_clip(path, layout=layout) for path in clip_files]
     joint_map = {clip_joint: character.joint_names[j] for clip_joint, j in character.clip_joint_map.items()}
-    return MotionLibrary(clips, Skeleton.from_mjcf(character.mjcf_path), joint_map, device=device)
+    return MotionLibrary(clips, character.structure, joint_map, device=device)
 
 
 def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: bool = False,

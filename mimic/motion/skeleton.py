@@ -27,6 +27,7 @@ class SkeletonError(ValueError):
 @dataclass(frozen=True)
 class Skeleton:
     body_names: tuple[str, ...]
+    joint_names: tuple[str | None, ...]  # per body: its joint's name (None for a welded body)
     parents: tuple[int, ...]  # -1 for the root
     joint_types: tuple[str, ...]  # per body: free (root only), ball, hinge or fixed
     local_pos: torch.Tensor  # [B, 3] body origin in the parent body frame
@@ -53,12 +54,15 @@ class Skeleton:
     def from_mujoco(cls, model, source: str = "<model>") -> "Skeleton":
         import mujoco
 
-        names, parents, types = [], [], []
+        names, joint_names, parents, types = [], [], [], []
         pos, quat, axes, mass, com = [], [], [], [], []
         # MuJoCo body 0 is the world; a character is bodies 1..nbody-1 with body 1 its root.
         for b in range(1, model.nbody):
             name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)
+            if not name:
+                raise SkeletonError(f"{source}: body {b} has no name; every body needs one")
             njnt = int(model.body_jntnum[b])
+            jname = None
             parent = int(model.body_parentid[b]) - 1
             if njnt == 0:
                 jtype, axis = FIXED, np.zeros(3)
@@ -72,8 +76,11 @@ class Skeleton:
                 }.get(jt)
                 if jtype is None:
                     raise SkeletonError(f"{source}: body '{name}' has a slide joint; only free/ball/hinge are supported")
+                jname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
+                if not jname:
+                    raise SkeletonError(f"{source}: the joint of body '{name}' has no name")
                 if np.abs(model.jnt_pos[j]).max() > 1e-9:
-                    raise SkeletonError(f"{source}: joint of body '{name}' is not at the body origin")
+                    raise SkeletonError(f"{source}: joint '{jname}' is not at its body origin (pos must be 0 0 0)")
                 axis = model.jnt_axis[j].copy() if jtype == HINGE else np.zeros(3)
             else:
                 raise SkeletonError(f"{source}: body '{name}' has {njnt} joints; one joint per body is supported")
@@ -82,6 +89,7 @@ class Skeleton:
             if b > 1 and parent < 0:
                 raise SkeletonError(f"{source}: body '{name}' is a second root; one character per MJCF")
             names.append(name)
+            joint_names.append(jname)
             parents.append(parent)
             types.append(jtype)
             pos.append(model.body_pos[b])
@@ -99,6 +107,7 @@ class Skeleton:
         f32 = lambda a: torch.tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
         return cls(
             body_names=tuple(names),
+            joint_names=tuple(joint_names),
             parents=tuple(parents),
             joint_types=tuple(types),
             local_pos=f32(pos),
