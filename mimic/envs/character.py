@@ -212,6 +212,9 @@ def character_from_config(cfg: Mapping[str, Any]) -> Character:
 
     actuated = [(b, n, t) for b, (n, t) in enumerate(zip(structure.joint_names, structure.joint_types))
                 if t in JOINT_ACTIONS]
+    unnamed = [structure.body_names[b] for b, n, _ in actuated if n is None]
+    if unnamed:
+        raise ValueError(f"{label}: mjcf: the joints of bodies {unnamed} have no name; the YAML refers to joints by name")
     joint_names = tuple(n for _, n, _ in actuated)
     joint_types = tuple(t for _, _, t in actuated)
     gains = _validated_gains(cfg["joints"], joint_names, label)

@@ -76,11 +76,9 @@ class Skeleton:
                 }.get(jt)
                 if jtype is None:
                     raise SkeletonError(f"{source}: body '{name}' has a slide joint; only free/ball/hinge are supported")
-                jname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
-                if not jname:
-                    raise SkeletonError(f"{source}: the joint of body '{name}' has no name")
+                jname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or None  # configs need names, FK not
                 if np.abs(model.jnt_pos[j]).max() > 1e-9:
-                    raise SkeletonError(f"{source}: joint '{jname}' is not at its body origin (pos must be 0 0 0)")
+                    raise SkeletonError(f"{source}: joint of body '{name}' is not at its body origin (pos must be 0 0 0)")
                 axis = model.jnt_axis[j].copy() if jtype == HINGE else np.zeros(3)
             else:
                 raise SkeletonError(f"{source}: body '{name}' has {njnt} joints; one joint per body is supported")
