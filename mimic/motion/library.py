@@ -173,13 +173,30 @@ class MotionLibrary:
         nb = sk.num_bodies
         ball_cols = [sk.coord_start[b] + i for b in self._ball_bodies for i in range(4)]
         hinge_cols = [sk.coord_start[b] for b, t in enumerate(sk.joint_types) if t == HINGE]
-        self._n_quats = 1 + len(self._ball_bodies) + nb
+        # Bodies whose world rotation is already in the list are not slerped again: the root's is the root
+        # joint's, and a welded body with an identity rest frame has its parent's. _body_rot_src maps every body
+        # to its rotation's slot among the slerped quaternions.
+        own, src = [], []
+        slot = {}
+        for b in range(nb):
+            p = sk.parents[b]
+            rest_identity = bool(torch.allclose(sk.local_rot[b], torch.tensor([0.0, 0.0, 0.0, 1.0])))
+            if p < 0:
+                src.append(0)
+            elif sk.joint_types[b] == "fixed" and rest_identity:
+                src.append(src[p])
+            else:
+                slot[b] = 1 + len(self._ball_bodies) + len(own)
+                own.append(b)
+                src.append(slot[b])
+        self._body_rot_src = torch.tensor(src, dtype=torch.long, device=self.device)
+        self._n_quats = 1 + len(self._ball_bodies) + len(own)
         packed_q_cols = [0, 1, 2] + [3, 4, 5, 6] + ball_cols + hinge_cols  # columns of cat(root p, quats, hinges)
         self._joint_q_perm = torch.tensor(np.argsort(packed_q_cols), dtype=torch.long, device=self.device)
         self._n_lin = 3 + len(hinge_cols) + 3 * nb + 3
         # Quaternions are stored component-major ([4, n_quats] per row): the slerp's dot products then reduce over
         # a short outer axis, several times faster on the CPU than over the innermost axis of size 4.
-        quats = torch.cat([q[:, 3:7], q[:, ball_cols], body_rot.reshape(n, -1)], 1)
+        quats = torch.cat([q[:, 3:7], q[:, ball_cols], body_rot[:, own].reshape(n, -1)], 1)
         quats = quats.view(n, self._n_quats, 4).transpose(1, 2).reshape(n, -1)
         lin = torch.cat([q[:, 0:3], q[:, hinge_cols], body_pos.reshape(n, -1), com], 1)
         self._pose_table = torch.cat([quats, lin], 1).contiguous()
@@ -247,7 +264,7 @@ class MotionLibrary:
         # Body poses interpolate the per-frame FK; between frames this differs from FK of the interpolated joints
         # by the chord error of the slerp (sub-millimetre at mocap frame rates) and costs a fraction of FK.
         body_pos = body_pos.reshape(n, nb, 3)
-        body_rot = quats[:, 1 + nbq :].contiguous()
+        body_rot = quats.index_select(1, self._body_rot_src)
 
         qd, body_lin_vel, body_ang_vel, com_vel = self._vel_table.index_select(0, f).split(self._vel_split, 1)
         return CharacterState(
