@@ -25,12 +25,10 @@ from omegaconf import DictConfig, OmegaConf
 
 from mimic import ASSETS_DIR, CONF_DIR, PROJECT_ROOT
 from mimic.motion.clip import CLIP_LAYOUTS
-from mimic.motion.skeleton import Skeleton
+from mimic.motion.skeleton import JOINT_COORDS, JOINT_DOFS, Skeleton
 
 CHARACTER_CONF_DIR = CONF_DIR / "character"
 
-JOINT_COORDS = {"free": 7, "ball": 4, "hinge": 1, "fixed": 0}
-JOINT_DOFS = {"free": 6, "ball": 3, "hinge": 1, "fixed": 0}
 JOINT_ACTIONS = {"ball": 4, "hinge": 1}  # the paper's axis-angle targets for balls
 
 _REQUIRED_KEYS = ("name", "mjcf", "clip_layout", "clip_joints", "joints", "end_effectors",

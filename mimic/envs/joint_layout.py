@@ -13,10 +13,9 @@ from typing import Sequence
 
 import torch
 
-ROOT_COORDS = 7
-ROOT_DOFS = 6
-_COORDS = {"ball": 4, "hinge": 1}
-_DOFS = {"ball": 3, "hinge": 1}
+from mimic.motion.skeleton import JOINT_COORDS, JOINT_DOFS, ROOT_COORDS, ROOT_DOFS
+
+_ACTUATED = ("ball", "hinge")
 
 
 @dataclass(frozen=True)
@@ -40,7 +39,7 @@ class JointLayout:
     def from_types(types: Sequence[str], names: Sequence[str] | None = None, device=None) -> "JointLayout":
         """``types``: "ball" or "hinge" per joint in MJCF order; ``names`` default to ``joint<i>``."""
         types = tuple(types)
-        bad = [t for t in types if t not in _COORDS]
+        bad = [t for t in types if t not in _ACTUATED]
         if bad:
             raise ValueError(f"unknown joint types {bad}; expected 'ball' or 'hinge'")
         names = tuple(names) if names is not None else tuple(f"joint{i}" for i in range(len(types)))
@@ -51,8 +50,8 @@ class JointLayout:
         for t in types:
             q_start.append(q_at)
             qd_start.append(qd_at)
-            q_at += _COORDS[t]
-            qd_at += _DOFS[t]
+            q_at += JOINT_COORDS[t]
+            qd_at += JOINT_DOFS[t]
         balls = [j for j, t in enumerate(types) if t == "ball"]
         hinges = [j for j, t in enumerate(types) if t == "hinge"]
 
@@ -77,12 +76,12 @@ class JointLayout:
     @property
     def num_coords(self) -> int:
         """Length of joint_q, root included."""
-        return ROOT_COORDS + sum(_COORDS[t] for t in self.types)
+        return ROOT_COORDS + sum(JOINT_COORDS[t] for t in self.types)
 
     @property
     def num_dofs(self) -> int:
         """Length of joint_qd, root included."""
-        return ROOT_DOFS + sum(_DOFS[t] for t in self.types)
+        return ROOT_DOFS + sum(JOINT_DOFS[t] for t in self.types)
 
     @property
     def device(self) -> torch.device:

@@ -36,14 +36,13 @@ import warp as wp
 
 import newton
 from mimic.motion.rotations import quat_normalize, quat_rotate, quat_to_rotvec
+from mimic.motion.skeleton import ROOT_COORDS, ROOT_DOFS
 from mimic.motion.state import CharacterState
 
 wp.config.quiet = True
 
 __all__ = ["Simulator"]
 
-ROOT_COORDS = 7  # free joint: position + xyzw quaternion
-ROOT_DOFS = 6
 
 
 def _character_builder(mjcf_path: str, kp, kd, torque_limit, friction: float, armature=None) -> newton.ModelBuilder:

@@ -16,8 +16,10 @@ import torch
 from mimic.motion import rotations as rot
 
 FREE, BALL, HINGE, FIXED = "free", "ball", "hinge", "fixed"
-_COORDS = {FREE: 7, BALL: 4, HINGE: 1, FIXED: 0}
-_DOFS = {FREE: 6, BALL: 3, HINGE: 1, FIXED: 0}
+# Coordinates and DoFs per joint type (Newton's and MuJoCo's layout): the one definition the project uses.
+JOINT_COORDS = {FREE: 7, BALL: 4, HINGE: 1, FIXED: 0}
+JOINT_DOFS = {FREE: 6, BALL: 3, HINGE: 1, FIXED: 0}
+ROOT_COORDS, ROOT_DOFS = JOINT_COORDS[FREE], JOINT_DOFS[FREE]
 
 
 class SkeletonError(ValueError):
@@ -100,8 +102,8 @@ class Skeleton:
         for t in types:
             coord_start.append(c)
             dof_start.append(d)
-            c += _COORDS[t]
-            d += _DOFS[t]
+            c += JOINT_COORDS[t]
+            d += JOINT_DOFS[t]
         f32 = lambda a: torch.tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
         return cls(
             body_names=tuple(names),
@@ -124,11 +126,11 @@ class Skeleton:
 
     @property
     def num_coords(self) -> int:
-        return sum(_COORDS[t] for t in self.joint_types)
+        return sum(JOINT_COORDS[t] for t in self.joint_types)
 
     @property
     def num_dofs(self) -> int:
-        return sum(_DOFS[t] for t in self.joint_types)
+        return sum(JOINT_DOFS[t] for t in self.joint_types)
 
     @property
     def total_mass(self) -> float:
