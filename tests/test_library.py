@@ -2,12 +2,13 @@
 
 import math
 
+import numpy as np
 import pytest
 import torch
 
 from mimic import ASSETS_DIR
 from mimic.motion import rotations as rot
-from mimic.motion.clip import load_clip
+from mimic.motion.clip import MotionClip, load_clip
 from mimic.motion.library import MotionLibrary, MotionLibraryError, _frames_joint_q
 from mimic.motion.skeleton import Skeleton
 
@@ -176,3 +177,120 @@ def test_joint_map_errors(clips, skeleton):
         MotionLibrary(clips[:1], skeleton, {**CLIP_JOINTS, "right_knee": "right_hip"})
     with pytest.raises(MotionLibraryError, match="at least one"):
         MotionLibrary([], skeleton, CLIP_JOINTS)
+
+
+# ---------------------------------------------------------------- against a slow, independent reference
+def reference_sample(clips, skeleton, clip_ids, times):
+    """Sampling written the obvious way, to check the library's tables against: per clip, the interval by numpy
+    searchsorted, rot.quat_slerp of every rotation (the arc from acos of the dot product, per sample, where the
+    library precomputes it per interval), lerp of the rest, the cycle shift on the x/y positions."""
+    n = len(clip_ids)
+    out = {k: None for k in ("joint_q", "body_pos", "body_rot", "com_pos", "hinge_qd", "com_vel")}
+    ball = [b for b, t in enumerate(skeleton.joint_types) if t == "ball"]
+    hinge = [b for b, t in enumerate(skeleton.joint_types) if t == "hinge"]
+    for c, clip in enumerate(clips):
+        sel = (clip_ids == c).nonzero().squeeze(1)
+        if len(sel) == 0:
+            continue
+        q = frame_q(clip, skeleton)
+        pos, wrot = skeleton.forward_kinematics(q)
+        com = skeleton.center_of_mass(pos, wrot)
+        ft, T = clip.frame_times, clip.duration
+        t = times[sel].numpy()
+        cycles = np.floor(t / T) if clip.loop else np.zeros_like(t)
+        tau = np.clip(t - cycles * T, 0.0, T)
+        f = np.clip(np.searchsorted(ft, tau, side="right") - 1, 0, clip.num_frames - 2)
+        a = torch.tensor(np.clip((tau - ft[f]) / (ft[f + 1] - ft[f]), 0.0, 1.0), dtype=torch.float32)
+        f = torch.tensor(f)
+        shift = torch.tensor(cycles, dtype=torch.float32)[:, None] * (q[-1, 0:2] - q[0, 0:2])
+        jq = torch.lerp(q[f], q[f + 1], a[:, None])
+        for s in [3] + [skeleton.coord_start[b] for b in ball]:
+            jq[:, s : s + 4] = rot.quat_slerp(q[f, s : s + 4], q[f + 1, s : s + 4], a)
+        jq[:, 0:2] += shift
+        shift3 = torch.nn.functional.pad(shift, (0, 1))
+        dt = torch.tensor(ft[f + 1] - ft[f], dtype=torch.float32)
+        hq = [skeleton.coord_start[b] for b in hinge]
+        values = {
+            "joint_q": jq,
+            "body_pos": torch.lerp(pos[f], pos[f + 1], a[:, None, None]) + shift3[:, None],
+            "body_rot": rot.quat_slerp(wrot[f], wrot[f + 1], a[:, None]),
+            "com_pos": torch.lerp(com[f], com[f + 1], a[:, None]) + shift3,
+            "hinge_qd": (q[f + 1][:, hq] - q[f][:, hq]) / dt[:, None],
+            "com_vel": (com[f + 1] - com[f]) / dt[:, None],
+        }
+        for k, v in values.items():
+            if out[k] is None:
+                out[k] = torch.full((n,) + v.shape[1:], float("nan"))
+            out[k][sel] = v
+    return out
+
+
+def assert_matches_reference(lib, clips, skeleton, clip_ids, times):
+    s = lib.sample(clip_ids, times)
+    ref = reference_sample(clips, skeleton, clip_ids, times)
+    hinge_dofs = [skeleton.dof_start[b] for b, t in enumerate(skeleton.joint_types) if t == "hinge"]
+    got = {"joint_q": s.joint_q, "body_pos": s.body_pos, "body_rot": s.body_rot, "com_pos": s.com_pos,
+           "hinge_qd": s.joint_qd[:, hinge_dofs], "com_vel": s.com_vel}
+    for k, v in got.items():
+        # float32 rounding: positions reach a few metres, velocities tens of units per second
+        torch.testing.assert_close(v, ref[k], atol=1e-5, rtol=1e-5, msg=lambda m: f"{k}: {m}")
+
+
+def test_matches_reference_on_random_times(lib, clips, skeleton):
+    g = torch.Generator().manual_seed(0)
+    n = 4000
+    ids = torch.randint(0, len(clips), (n,), generator=g)
+    dur = torch.tensor([c.duration for c in clips], dtype=torch.float64)
+    times = (torch.rand(n, generator=g, dtype=torch.float64) * 3.5 - 0.5) * dur[ids]
+    # exact frame times and clip ends, where the interval lookup and the weights must be exact
+    frame_ids = torch.cat([torch.full((c.num_frames,), i) for i, c in enumerate(clips)])
+    frame_times = torch.cat([torch.tensor(c.frame_times) for c in clips])
+    ids = torch.cat([ids, frame_ids, torch.arange(len(clips))])
+    times = torch.cat([times, frame_times, dur])
+    assert_matches_reference(lib, clips, skeleton, ids, times)
+
+
+def _random_unit_quats(g, *shape):
+    q = torch.randn(*shape, 4, generator=g, dtype=torch.float64)
+    return q / q.norm(dim=-1, keepdim=True)
+
+
+def test_irregular_frames_and_arcs_match_reference(clips, skeleton):
+    """Frame intervals spanning four decades (the grid lookup needs several steps), arcs from 0 to the largest
+    (random rotations), repeated frames and 1e-6 rad steps."""
+    walk = clips[0]
+    g = torch.Generator().manual_seed(1)
+    nf = 60
+    dt = torch.exp(torch.empty(nf - 1, dtype=torch.float64).uniform_(np.log(1e-3), np.log(0.1), generator=g))
+    dt[7] = 1e-5
+    frame_times = np.concatenate([[0.0], np.cumsum(dt.numpy())])
+    root_rot = _random_unit_quats(g, nf)
+    joint_rot = _random_unit_quats(g, nf, len(walk.ball_names))
+    for f in (10, 11, 30):  # zero arcs
+        joint_rot[f + 1], root_rot[f + 1] = joint_rot[f], root_rot[f]
+    tiny = rot.quat_from_rotvec(torch.tensor([1e-6, 0.0, 0.0], dtype=torch.float64))
+    joint_rot[21] = rot.quat_mul(joint_rot[20], tiny.expand_as(joint_rot[20]))
+    random_clips = [
+        MotionClip(name=f"random_{loop}", source="", loop=loop, frame_times=frame_times,
+                   root_pos=torch.randn(nf, 3, generator=g, dtype=torch.float64).numpy(),
+                   root_rot=root_rot.numpy(), joint_names=walk.joint_names, joint_types=walk.joint_types,
+                   joint_rot=joint_rot.numpy(),
+                   hinge_angle=torch.randn(nf, len(walk.hinge_names), generator=g, dtype=torch.float64).numpy())
+        for loop in (True, False)
+    ]
+    lib = MotionLibrary(random_clips, skeleton, CLIP_JOINTS)
+    assert lib._lookup_steps > 1
+    n = 4000
+    ids = torch.randint(0, 2, (n,), generator=g)
+    T = random_clips[0].duration
+    times = torch.rand(n, generator=g, dtype=torch.float64) * 3.0 * T - 0.2 * T
+    near = torch.tensor(frame_times).repeat(2)[:, None] + torch.tensor([0.0, 1e-9, -1e-9, 5e-6])
+    ids = torch.cat([ids, torch.arange(2).repeat_interleave(nf)[:, None].expand_as(near).reshape(-1)])
+    times = torch.cat([times, near.reshape(-1).clamp(min=0.0)])
+    assert_matches_reference(lib, random_clips, skeleton, ids, times)
+
+
+def test_nan_time_gives_nan_pose_not_an_index_error(lib):
+    nan = float("nan")
+    s = lib.sample(torch.tensor([0, 1]), torch.tensor([nan, 0.1], dtype=torch.float64))
+    assert bool(s.joint_q[0].isnan().all()) and bool(s.joint_q[1].isfinite().all())

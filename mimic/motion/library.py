@@ -1,9 +1,10 @@
 """MotionLibrary: many clips resident on one device, sampled for a batch of (clip, time) pairs at once.
 
 Per-frame quantities (joint coordinates, FK of every body, centre of mass) and per-interval velocities (finite
-differences of consecutive frames) are computed once at construction. ``sample`` then only gathers, interpolates
-(lerp for positions and hinge angles, slerp for rotations) and runs the batched FK of the interpolated pose, so the
-reference bodies are exactly where the simulator puts them when it is set to the sampled joint coordinates.
+differences of consecutive frames) are computed once at construction, and so is the arc of every rotation over
+every frame interval. ``sample`` then only gathers and interpolates (lerp for positions and hinge angles, slerp for
+rotations); body poses interpolate the per-frame FK, within the slerp's chord error (sub-millimetre at mocap frame
+rates) of where the simulator puts the bodies when it is set to the sampled joint coordinates.
 
 Velocities are constant within a frame interval: they are the exact time derivative of the interpolated root
 position and joint rotations, and (up to FK curvature) of the body positions.
@@ -18,6 +19,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from mimic.motion import rotations as rot
 from mimic.motion.clip import MotionClip
@@ -70,17 +72,31 @@ def _rotvec_rate(q0: torch.Tensor, q1: torch.Tensor, dt: torch.Tensor) -> torch.
     return rot.quat_to_rotvec(rot.quat_canonical(rot.quat_mul(q1, rot.quat_conj(q0)))) / dt[..., None]
 
 
-def _slerp_component_major(q0: torch.Tensor, q1: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
-    """Shortest-arc slerp of quaternions laid out [N, 4, K] (components first) with weights t [N, 1]."""
-    dot = (q0 * q1).sum(1)
-    sign = torch.where(dot < 0, -1.0, 1.0)
-    theta = torch.acos((dot * sign).clamp(max=1.0))
-    sin_theta = torch.sin(theta)
-    small = sin_theta < 1e-4  # lerp weights are exact to float precision there and avoid 0/0
-    inv_sin = 1.0 / torch.where(small, torch.ones_like(sin_theta), sin_theta)
-    w0 = torch.where(small, 1.0 - t, torch.sin((1.0 - t) * theta) * inv_sin)
-    w1 = torch.where(small, t, torch.sin(t * theta) * inv_sin) * sign
-    return torch.addcmul(w0[:, None] * q0, w1[:, None], q1)
+def _interval_grid(frame_times: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Constant-time frame-interval lookup: (grid, each clip's first cell, each clip's cells per second, steps).
+
+    Each clip gets a uniform grid whose cell width h is below its shortest frame interval, so a cell holds at
+    most one frame boundary (unless the grid would exceed 4 cells per frame). Cell c stores the interval holding time (c - 1e-6) h, clip-local and clamped to
+    [0, frames - 2] (the last frame starts none): it can only undershoot, even when the cell index of a query
+    rounds up, and ``steps`` forward checks against the next frame's time then land on the exact interval.
+    Grid indices are global (clip offsets added).
+    """
+    grid, first_cell, rate, steps = [], [], [], 1
+    n_frames = n_cells = 0
+    for t in frame_times:
+        m = len(t)
+        # At most 4 cells per frame, so one very short interval costs extra steps instead of a huge grid.
+        h = max(0.75 * float(np.diff(t).min()), float(t[-1]) / (4 * m))
+        cells = np.arange(int(np.floor(t[-1] / h)) + 2)  # the last one catches tau = duration rounding up
+        lo = np.clip(np.searchsorted(t, (cells - 1e-6) * h, side="right") - 1, 0, m - 2)
+        hi = np.clip(np.searchsorted(t, (cells + 1 + 1e-6) * h, side="right") - 1, 0, m - 2)
+        steps = max(steps, int((hi - lo).max()))
+        grid.append(lo + n_frames)
+        first_cell.append(n_cells)
+        rate.append(1.0 / h)
+        n_frames += m
+        n_cells += len(cells)
+    return np.concatenate(grid), np.array(first_cell, dtype=np.float64), np.array(rate), steps
 
 
 class MotionLibrary:
@@ -128,12 +144,12 @@ class MotionLibrary:
         self.frame_count = torch.tensor(counts, dtype=torch.long, device=self.device)
         self.durations = torch.tensor([c.duration for c in clips], **f64).to(self.device)
         self.loop = torch.tensor([c.loop for c in clips], dtype=torch.bool, device=self.device)
-        # One monotone time axis over all clips (each clip shifted past the previous one) lets a single
-        # searchsorted find the frame interval of every query, whatever its clip. float64 keeps frame times exact.
-        shift = torch.cumsum(torch.cat([torch.zeros(1, **f64), self.durations.cpu()[:-1] + 1.0]), 0)
-        self._clip_shift = shift.to(self.device)
-        self._global_times = torch.cat([t + s for t, s in zip(frame_times, shift)]).to(self.device)
+        # float64 keeps frame times exact. Frame indices are int32 in sample() (half the index traffic).
         self._frame_times = torch.cat(frame_times).to(self.device)
+        grid, first_cell, rate, self._lookup_steps = _interval_grid([c.frame_times for c in clips])
+        self._grid = torch.tensor(grid, dtype=torch.int32, device=self.device)
+        self._grid_first = torch.tensor(first_cell, **f64).to(self.device)
+        self._grid_rate = torch.tensor(rate, **f64).to(self.device)
 
         # Per-interval velocities by finite differences (interval i = frames i -> i+1); the last frame of each
         # clip repeats its clip's last interval so any frame index is valid.
@@ -143,6 +159,8 @@ class MotionLibrary:
         is_last[last] = True
         i0 = torch.where(is_last, idx - 1, idx)
         i1 = torch.where(is_last, idx, (idx + 1).clamp(max=n - 1))
+        # Time of the frame after f, +inf where f + 1 starts no interval: the grid's forward steps stop there.
+        self._next_time = torch.where(is_last[i1] | is_last, torch.inf, self._frame_times[i1])
         dt = (self._frame_times[i1] - self._frame_times[i0]).float()
         root_lin_vel = (body_com[i1, 0] - body_com[i0, 0]) / dt[:, None]
         root_ang_vel = _rotvec_rate(q[i0, 3:7], q[i1, 3:7], dt)
@@ -166,18 +184,17 @@ class MotionLibrary:
         # off), and compounding that yaw would curve a straight walk.
         self._cycle_shift = q[last, 0:2] - q[self.frame_offset, 0:2]
 
-        # Everything sample() reads is packed into two row tables so one query costs two row gathers: poses
-        # (interpolated between frames f and f+1) and interval velocities (read at f). The pose table holds the
-        # rotations to slerp (root, ball joints, bodies) then the values to lerp (root position, hinge angles,
-        # body positions, centre of mass); joint_q is put back together by one column permutation.
-        nb = sk.num_bodies
+        # sample() reads three tables, one row gather each: a weighted two-row sum (embedding_bag) for the
+        # rotations and hinge angles, a weighted three-row sum for the positions, and the interval velocities.
+        # Every output is a view of these but joint_q, one column gather. Indices are int32 and the weights of the
+        # rotations are sines of precomputed angles, so no op beyond these runs over the big per-sample arrays.
+        nb, nbq = sk.num_bodies, len(self._ball_bodies)
         ball_cols = [sk.coord_start[b] + i for b in self._ball_bodies for i in range(4)]
         hinge_cols = [sk.coord_start[b] for b, t in enumerate(sk.joint_types) if t == HINGE]
-        # Bodies whose world rotation is already in the list are not slerped again: the root's is the root
-        # joint's, and a welded body with an identity rest frame has its parent's. _body_rot_src maps every body
-        # to its rotation's slot among the slerped quaternions.
+        # Distinct per-frame rotations: the root joint's, the ball joints', then the world rotations of bodies
+        # not already among them (the root's is the root joint's, and a welded body with an identity rest frame
+        # has its parent's).
         own, src = [], []
-        slot = {}
         for b in range(nb):
             p = sk.parents[b]
             rest_identity = bool(torch.allclose(sk.local_rot[b], torch.tensor([0.0, 0.0, 0.0, 1.0])))
@@ -186,29 +203,75 @@ class MotionLibrary:
             elif sk.joint_types[b] == "fixed" and rest_identity:
                 src.append(src[p])
             else:
-                slot[b] = 1 + len(self._ball_bodies) + len(own)
+                src.append(1 + nbq + len(own))
                 own.append(b)
-                src.append(slot[b])
-        self._body_rot_src = torch.tensor(src, dtype=torch.long, device=self.device)
-        self._n_quats = 1 + len(self._ball_bodies) + len(own)
-        packed_q_cols = [0, 1, 2] + [3, 4, 5, 6] + ball_cols + hinge_cols  # columns of cat(root p, quats, hinges)
-        self._joint_q_perm = torch.tensor(np.argsort(packed_q_cols), dtype=torch.long, device=self.device)
-        self._n_lin = 3 + len(hinge_cols) + 3 * nb + 3
-        # Quaternions are stored component-major ([4, n_quats] per row): the slerp's dot products then reduce over
-        # a short outer axis, several times faster on the CPU than over the innermost axis of size 4.
-        quats = torch.cat([q[:, 3:7], q[:, ball_cols], body_rot[:, own].reshape(n, -1)], 1)
-        quats = quats.view(n, self._n_quats, 4).transpose(1, 2).reshape(n, -1)
-        lin = torch.cat([q[:, 0:3], q[:, hinge_cols], body_pos.reshape(n, -1), com], 1)
-        self._pose_table = torch.cat([quats, lin], 1).contiguous()
+        quats = torch.cat([q[:, 3:7], q[:, ball_cols], body_rot[:, own].reshape(n, -1)], 1).view(n, -1, 4)
+        n_rot = quats.shape[1]
+        # Slerp from frame f to f + 1 is q(a) = cos(a theta) q_f + sin(a theta) u_f, with theta the arc to the
+        # sign-aligned q_f+1 and u_f the unit tangent towards it: both are fixed per interval, so they are computed
+        # here, in float64, and a sample costs one sine per weight instead of a dot product, an acos and three
+        # sines. 2 atan2(|q1 - q0|, |q1 + q0|) is accurate at any angle; acos of the dot product is not, near 0.
+        # theta = 0 keeps q_f (u = 0); so does the last frame of a clip (i1 is itself), which starts no interval.
+        q0 = quats.to(torch.float64)
+        q1 = q0[i1]
+        q1 = torch.where((q0 * q1).sum(-1, keepdim=True) < 0, -q1, q1)
+        theta = 2.0 * torch.atan2((q1 - q0).norm(dim=-1), (q1 + q0).norm(dim=-1))
+        sin_theta = torch.sin(theta)[..., None]
+        tangent = (q1 - torch.cos(theta)[..., None] * q0) / torch.where(sin_theta > 0, sin_theta, 1.0)
+        tangent = torch.where(sin_theta > 0, tangent, 0.0)
+        # Hinge angles ride along in chunks of 4: rows (h_f, h_f+1 - h_f), weights (1, a). Having them in the
+        # same output as the rotations lets joint_q be a single column gather.
+        n_hinge_slots = -(-len(hinge_cols) // 4)
+        hinges = torch.zeros(n, n_hinge_slots * 4, device=self.device, **f64)
+        hinges[:, : len(hinge_cols)] = q[:, hinge_cols].double()
+        hinge_step = hinges[i1] - hinges
+        # Rows of frame f, 4 floats each: q_f of every rotation, the hinge chunks, u_f, the hinge steps.
+        width = n_rot + n_hinge_slots
+        self._pose_table = torch.cat(
+            [q0, hinges.view(n, n_hinge_slots, 4), tangent, hinge_step.view(n, n_hinge_slots, 4)], 1
+        ).float().reshape(n * 2 * width, 4)
+        self._pose_stride = 2 * width
+        # Output slots: the world rotation of every body, the local rotation of every ball joint, then the hinge
+        # chunks; each sums two rows of frame f's block. The rotation weights are sin(a theta + (pi/2, 0)) =
+        # (cos, sin), from one addcmul and one sine over all slots; the hinge slots' (1, a) are written after.
+        slot_src = src + [1 + j for j in range(nbq)] + [n_rot + j for j in range(n_hinge_slots)]
+        n_rot_slots = nb + nbq
+        self._n_slots = len(slot_src)
+        self._n_sin = 2 * n_rot_slots
+        self._pose_rows = torch.tensor(
+            [r for k in slot_src for r in (k, width + k)], dtype=torch.int32, device=self.device
+        )
+        angle = torch.zeros(n, self._n_slots, 2, device=self.device)
+        angle[:, :n_rot_slots] = theta[:, slot_src[:n_rot_slots], None].float()
+        self._pose_angle = angle.view(n, -1)
+        phase = torch.zeros(self._n_slots, 2)
+        phase[:n_rot_slots, 0] = 0.5 * np.pi
+        self._pose_phase = phase.view(-1).to(self.device)
+        # joint_q gathers its columns from the flattened slots; the root position comes from the positions.
+        jq_cols = [0] * 3 + [0, 1, 2, 3]  # the root joint's rotation is body 0's slot
+        for b, t in enumerate(sk.joint_types[1:], start=1):
+            if t == BALL:
+                j = self._ball_bodies.index(b)
+                jq_cols += [4 * (nb + j) + i for i in range(4)]
+            elif t == HINGE:
+                jq_cols.append(4 * n_rot_slots + hinge_cols.index(sk.coord_start[b]))
+        assert len(jq_cols) == sk.num_coords
+        self._joint_q_cols = torch.tensor(jq_cols, dtype=torch.int32, device=self.device)
+
+        # Positions (root, bodies, centre of mass): rows f and f + 1 weighted (1 - a, a), plus the row of f's
+        # clip per-cycle ground-plane shift weighted by the completed cycles.
+        lin = torch.cat([q[:, 0:3], body_pos.reshape(n, -1), com], 1)
+        clip_of_frame = torch.repeat_interleave(torch.arange(self.num_clips, device=self.device), self.frame_count)
+        shift = torch.zeros_like(lin)
+        for start in range(0, lin.shape[1], 3):
+            shift[:, start : start + 2] = self._cycle_shift[clip_of_frame]
+        self._lin_table = torch.cat([lin, shift]).contiguous()
+        self._lin_rows = torch.tensor([0, 1, n], dtype=torch.int32, device=self.device)
+        self._lin_split = (3, 3 * nb, 3)
+
         self._vel_table = torch.cat(
             [qd, body_lin_vel.reshape(n, -1), body_ang_vel.reshape(n, -1), com_vel], 1
         ).contiguous()
-        self._lin_split = (3, len(hinge_cols), 3 * nb, 3)
-        # Maps a per-sample ground-plane shift (x, y) onto every x/y column of the lerped block at once.
-        pattern = torch.zeros(2, self._n_lin, device=self.device)
-        for start in [0] + [3 + len(hinge_cols) + 3 * b for b in range(nb)] + [self._n_lin - 3]:
-            pattern[0, start], pattern[1, start + 1] = 1.0, 1.0
-        self._shift_pattern = pattern
         self._vel_split = (sk.num_dofs, 3 * nb, 3 * nb, 3)
 
     # ------------------------------------------------------------------ queries
@@ -223,48 +286,60 @@ class MotionLibrary:
             raise KeyError(f"no clip '{name}' in the library; clips: {', '.join(self.clip_names)}") from None
 
     def _cycle_time(self, clip_ids: torch.Tensor, times: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """(time inside the cycle, completed cycles) in float64 / long."""
+        """(time inside the cycle, completed cycles) in float64."""
         t = times.to(device=self.device, dtype=torch.float64)
-        dur = self.durations[clip_ids]
-        loop = self.loop[clip_ids]
+        dur = self.durations.index_select(0, clip_ids)
+        loop = self.loop.index_select(0, clip_ids)
         cycles = torch.where(loop, torch.floor(t / dur), torch.zeros_like(t))
         tau = torch.where(loop, t - cycles * dur, t.clamp(min=0.0))
         tau = torch.minimum(tau.clamp(min=0.0), dur)
         return tau, cycles
 
+    def _interval(self, clip_ids: torch.Tensor, tau: torch.Tensor) -> torch.Tensor:
+        """[N] int32 global index of the frame starting the interval that holds clip time tau (see _interval_grid)."""
+        cell = torch.addcmul(self._grid_first.index_select(0, clip_ids), tau, self._grid_rate.index_select(0, clip_ids))
+        # The clamp only matters for a NaN time, whose pose is NaN anyway, but must not index out of the grid.
+        cell = cell.floor_().to(torch.int32).clamp_(0, self._grid.shape[0] - 1)
+        f = self._grid.index_select(0, cell)
+        for _ in range(self._lookup_steps):
+            f += self._next_time.index_select(0, f) <= tau
+        return f
+
     def phase(self, clip_ids: torch.Tensor, times: torch.Tensor) -> torch.Tensor:
         """[N] phase in [0, 1): position inside the cycle (non-looping clips: 1 - eps at and past the end)."""
+        clip_ids = clip_ids.to(self.device, torch.long)
         tau, _ = self._cycle_time(clip_ids, times)
-        ph = (tau / self.durations[clip_ids]).float()
+        ph = (tau / self.durations.index_select(0, clip_ids)).float()
         return ph.clamp(max=float(np.nextafter(np.float32(1.0), np.float32(0.0))))
 
     def sample(self, clip_ids: torch.Tensor, times: torch.Tensor) -> CharacterState:
         """Reference state of clip ``clip_ids[i]`` at time ``times[i]`` (seconds from the clip start)."""
         clip_ids = clip_ids.to(self.device, torch.long)
         tau, cycles = self._cycle_time(clip_ids, times)
-        start = self.frame_offset[clip_ids]
-        gt = tau + self._clip_shift[clip_ids]
-        f = torch.searchsorted(self._global_times, gt, right=True) - 1
-        f = torch.minimum(torch.maximum(f, start), start + self.frame_count[clip_ids] - 2)
-        t0, t1 = self._frame_times[f], self._frame_times[f + 1]
+        f = self._interval(clip_ids, tau)
+        t0, t1 = self._frame_times.index_select(0, f), self._frame_times.index_select(0, f + 1)
         alpha = ((tau - t0) / (t1 - t0)).clamp(0.0, 1.0).float()
 
-        w = alpha[:, None]
-        n, nb, nbq = f.shape[0], self.skeleton.num_bodies, len(self._ball_bodies)
-        p0 = self._pose_table.index_select(0, f)
-        p1 = self._pose_table.index_select(0, f + 1)
-        nq = 4 * self._n_quats
-        quats = _slerp_component_major(p0[:, :nq].view(n, 4, -1), p1[:, :nq].view(n, 4, -1), w)
-        quats = quats.transpose(1, 2)  # [n, n_quats, 4]
-        shift = self._cycle_shift[clip_ids] * cycles.float()[:, None]
-        lin = torch.addmm(torch.lerp(p0[:, nq:], p1[:, nq:], w), shift, self._shift_pattern)
-        root_pos, hinges, body_pos, com = lin.split(self._lin_split, 1)
-        joint_q = torch.cat([root_pos, quats[:, : 1 + nbq].reshape(n, -1), hinges], 1)
-        joint_q = joint_q.index_select(1, self._joint_q_perm)
+        n, nb = f.shape[0], self.skeleton.num_bodies
+        weights = torch.addcmul(self._pose_phase, alpha[:, None], self._pose_angle.index_select(0, f)).sin_()
+        # The hinge slots' weights (1, a) are written back after: sin_ over the whole contiguous tensor is about
+        # twice as fast as over its rotation columns alone.
+        weights[:, self._n_sin :: 2] = 1.0
+        weights[:, self._n_sin + 1 :: 2] = alpha[:, None]
+        rows = torch.add(self._pose_rows, f[:, None], alpha=self._pose_stride)
+        pose = F.embedding_bag(rows.view(-1, 2), self._pose_table, per_sample_weights=weights.view(-1, 2), mode="sum")
+        pose = pose.view(n, 4 * self._n_slots)
+        lin_weights = torch.stack([1.0 - alpha, alpha, cycles.float()], 1)
+        lin = F.embedding_bag(
+            torch.add(self._lin_rows, f[:, None]), self._lin_table, per_sample_weights=lin_weights, mode="sum"
+        )
+        root_pos, body_pos, com = lin.split(self._lin_split, 1)
+        joint_q = pose.index_select(1, self._joint_q_cols)
+        joint_q[:, 0:3] = root_pos
         # Body poses interpolate the per-frame FK; between frames this differs from FK of the interpolated joints
         # by the chord error of the slerp (sub-millimetre at mocap frame rates) and costs a fraction of FK.
         body_pos = body_pos.reshape(n, nb, 3)
-        body_rot = quats.index_select(1, self._body_rot_src)
+        body_rot = pose[:, : 4 * nb].view(n, nb, 4)
 
         qd, body_lin_vel, body_ang_vel, com_vel = self._vel_table.index_select(0, f).split(self._vel_split, 1)
         return CharacterState(
