@@ -15,7 +15,7 @@ resume: null  # a run directory or a checkpoint file to continue from
 run_dir: null  # null: Hydra's output directory (or, when resuming, the resumed run's directory)
 
 env:
-  num_envs: 64  # CPU default (two MuJoCo shards of 32); GPU runs use thousands
+  num_envs: 128  # CPU default (four MuJoCo shards of 32 on two threads); GPU runs use thousands
   device: cpu
   rsi: true  # reference state initialisation
   et: true  # early termination
@@ -26,9 +26,12 @@ env:
   layout: auto
   shard_size: 32
   sim_threads: 2  # CPU: threads that step the MuJoCo shards in parallel (mj_step releases the GIL)
+  # The policy also sees the action that reproduces the next reference pose (MimicKit-style target observation;
+  # not in the paper, whose policy sees only the phase: set false for the paper's observation).
+  reference_action_obs: true
 
 train:
-  steps_per_env: 32  # T; one iteration = num_envs * T samples (2048 on the CPU default)
+  steps_per_env: 16  # T; one iteration = num_envs * T samples (2048 on the CPU default)
   max_iterations: null
   max_samples: null
   max_wall_seconds: null

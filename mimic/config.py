@@ -38,6 +38,7 @@ class EnvCfg:
     layout: str = "auto"
     shard_size: int = 32
     sim_threads: int = 1  # CPU: threads stepping the MuJoCo shards in parallel (mj_step releases the GIL)
+    reference_action_obs: bool = False  # append the action that reproduces the next reference pose (not in the paper)
 
 
 @dataclass
@@ -62,7 +63,7 @@ class PPOCfg:
     desired_kl: Optional[float] = 0.01  # adaptive actor learning rate (null = fixed actor_lr)
     actor_hidden: List[int] = field(default_factory=lambda: [1024, 512])
     critic_hidden: List[int] = field(default_factory=lambda: [1024, 512])
-    action_std: float = 0.05
+    action_std: float = 0.03
     learn_std: bool = False
     actor_out_init: float = 0.01  # last actor layer ~ U(-x, x), so initial actions are near zero
     obs_norm_clip: float = 5.0

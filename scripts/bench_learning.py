@@ -19,13 +19,17 @@ import sys
 import tempfile
 from pathlib import Path
 
+import torch
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hydra import compose, initialize_config_dir  # noqa: E402
 
 import mimic.config  # noqa: E402,F401  (registers the schema)
 from mimic import CONF_DIR, PROJECT_ROOT  # noqa: E402
+from mimic.algos.checkpoint import capture_rng, restore_rng  # noqa: E402
 from mimic.algos.distributed import init_distributed  # noqa: E402
+from mimic.algos.evaluate import training_episode_length  # noqa: E402
 from mimic.algos.logger import METRICS_FILE, read_metrics  # noqa: E402
 from mimic.algos.trainer import Trainer  # noqa: E402
 
@@ -40,6 +44,8 @@ def main(argv=None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--toy", action="store_true", help="use the toy env of tests/toy_env.py")
     parser.add_argument("--run-dir", type=Path, default=None, help="default: a fresh temporary directory")
+    parser.add_argument("--length-envs", type=int, default=256,
+                        help="envs of the before/after stochastic episode-length measurement (0: skip it)")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. skill=walk algo.actor_lr=1e-4")
     args = parser.parse_args(argv)
 
@@ -67,12 +73,20 @@ def main(argv=None) -> None:
     run_dir = ctx.broadcast_object(args.run_dir or (Path(tempfile.mkdtemp(prefix="bench_learning_"))
                                                      if ctx.is_main else None))
     trainer = Trainer(cfg, env_fn, run_dir=run_dir, progress=False, ctx=ctx)
+    measure_lengths = args.length_envs > 0 and not args.toy and ctx.is_main
+    if measure_lengths:
+        length_env = env_fn(num_envs=args.length_envs, seed=args.seed + 7)
+        before = _training_episode_length(trainer, length_env, args.seed + 7)
     try:
         result = trainer.run()
         final = trainer.evaluate() if ctx.is_main else None
+        if measure_lengths:
+            after = _training_episode_length(trainer, length_env, args.seed + 7)
     finally:
         trainer.close()
         ctx.close()
+        if measure_lengths:
+            length_env.close()
     if not ctx.is_main:
         return
 
@@ -82,10 +96,37 @@ def main(argv=None) -> None:
         if not math.isnan(r.get("eval_nr", math.nan)):
             print(f"{r['wall_s']:8.1f} {int(r['samples']):10d} {r['samples_per_s']:10.0f} {r['reward_mean']:8.4f} "
                   f"{r['episode_length_mean']:7.1f} {r['eval_nr']:6.3f}")
+    # The learner issue's bar: mean training episode length of the first iteration against the last ten
+    # (iterations in which no episode ended have no length and are skipped).
+    lengths = [r["episode_length_mean"] for r in rows if not math.isnan(r["episode_length_mean"])]
+    tail = lengths[-10:]
+    first_rew = sum(r["reward_mean"] for r in rows[:5]) / len(rows[:5])
+    last_rew = sum(r["reward_mean"] for r in rows[-10:]) / len(rows[-10:])
+    if lengths:
+        print(f"training episode length {lengths[0]:.1f} (first iteration) -> {sum(tail) / len(tail):.1f} "
+              f"(last {len(tail)}): x{sum(tail) / len(tail) / lengths[0]:.2f} | reward/step {first_rew:.4f} "
+              f"(first 5) -> {last_rew:.4f} (last 10)")
+    if measure_lengths:
+        print(f"stochastic training episodes played to their end ({args.length_envs} envs, RSI as configured): "
+              f"length {before['episode_length']:.1f} -> {after['episode_length']:.1f} "
+              f"(x{after['episode_length'] / max(before['episode_length'], 1e-9):.2f}), reward/step "
+              f"{before['reward_per_step']:.4f} -> {after['reward_per_step']:.4f}, at the time limit "
+              f"{before['unfinished_fraction']:.2f} -> {after['unfinished_fraction']:.2f}"
+              + (" (resumed: 'before' is the resumed policy)" if cfg.resume else ""))
     total_sps = result["samples"] / max(rows[-1]["wall_s"], 1e-9)
     print(f"device {trainer.device} x {ctx.world_size} process(es) | {result['iteration']} iterations, "
           f"{result['samples']} samples in {rows[-1]['wall_s']:.1f} s = {total_sps:.0f} samples/s | final NR {final['eval_nr']:.3f} "
           f"(episode length {final['eval_episode_length']:.1f}) | run dir {run_dir}")
+
+
+def _training_episode_length(trainer: Trainer, env, seed: int) -> dict:
+    """The trainer's current policy on a training-like env, same env seed each time; global RNG left as found."""
+    rng = capture_rng()
+    env.set_seed(seed)
+    torch.manual_seed(seed)
+    result = training_episode_length(trainer.actor, env, horizon=env.max_steps)
+    restore_rng(rng)
+    return result
 
 
 if __name__ == "__main__":

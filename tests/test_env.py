@@ -30,8 +30,11 @@ def test_check_env_specs(n):
     env = env4_like = env_of(num_envs=n)
     check_env_specs(env4_like)
     td = env.reset()
-    assert td["observation"].shape == (n, 197)
+    # The paper's 197 state features, then (default env.reference_action_obs) the 36-number reference action.
+    assert td["observation"].shape == (n, 197 + 36)
     assert env.action_spec.shape == (n, 36)
+    paper = env_of("env.reference_action_obs=false", num_envs=n)
+    assert paper.reset()["observation"].shape == (n, 197)
 
 
 def test_reward_is_one_at_the_reference(env4):
@@ -106,7 +109,24 @@ def test_partial_reset_touches_only_masked_envs():
     assert torch.equal(env.motion_time[others], clip_time_before[others])
     assert not torch.equal(after.joint_q[[3, 7]], before.joint_q[[3, 7]])
     assert torch.all(env.step_count[[3, 7]] == 0) and torch.all(env.step_count[others] == 3)
-    assert out["observation"].shape == (16, 197)
+    assert out["observation"].shape == (16, 197 + 36)
+
+
+def test_reference_action_observation_is_the_next_reference_pose():
+    env = env_of(num_envs=4)  # the default env.reference_action_obs=true
+    td = env.reset()
+    assert td["observation"].shape == (4, 197 + 36) and env.observation_spec["observation"].shape == (4, 233)
+    for _ in range(3):
+        expected = hold_reference_action(env)
+        assert torch.allclose(td["observation"][:, 197:], expected, atol=1e-6)
+        # Acting on that feature reproduces the reference pose as PD targets, up to the axis-angle round trip.
+        targets = env.action_map(td["observation"][:, 197:])
+        ref = env.library.sample(env.clip_ids, env.motion_time + env.policy_dt)
+        ball = env.action_map.ball_idx
+        dots = (targets[:, ball] * ref.joint_q[:, 7:][:, ball]).sum(-1).abs()
+        assert float(dots.min()) > 1 - 1e-5
+        td["action"] = td["observation"][:, 197:]
+        td = env.step_and_maybe_reset(td)[1]
 
 
 def test_same_seed_same_first_100_steps():
@@ -171,7 +191,21 @@ def test_heading_task_env_specs_and_metrics():
     env = env_of("task=heading", num_envs=2)
     check_env_specs(env)
     td = env.reset()
-    assert td["observation"].shape == (2, 197 + 3)
+    assert td["observation"].shape == (2, 197 + 36 + 3)
     td["action"] = env.action_spec.zero()
     out = env.step(td)["next"]
     assert out["heading_error_deg"].shape == (2, 1) and bool(torch.isfinite(out["speed"]).all())
+
+
+def test_training_episode_length_plays_each_env_to_its_end():
+    from mimic.algos.evaluate import training_episode_length
+
+    def zero_policy(td):
+        td["action"] = torch.zeros(td.batch_size + (36,))
+        return td
+
+    falls = training_episode_length(zero_policy, env_of(num_envs=4), horizon=200)
+    assert 1.0 <= falls["episode_length"] < 200 and falls["unfinished_fraction"] == 0.0
+    assert 0.0 < falls["reward_per_step"] <= 1.0
+    capped = training_episode_length(zero_policy, env_of("env.et=false", num_envs=4), horizon=5)
+    assert capped["episode_length"] == 5.0 and capped["unfinished_fraction"] == 1.0

@@ -226,7 +226,7 @@ def test_env_with_heading_task(heading_env):
     env = heading_env
     assert isinstance(env.task, HeadingTask) and env.task_weights == (0.7, 0.3)
     td = env.reset()
-    assert td["observation"].shape == (4, 197 + 3)
+    assert td["observation"].shape == (4, 197 + 36 + 3)  # paper state, reference action, goal last
     goal = td["observation"][:, -3:]
     torch.testing.assert_close(goal[:, :2].norm(dim=-1), torch.ones(4))
     assert float(goal[:, 2].min()) >= 0.9 and float(goal[:, 2].max()) <= 1.1
@@ -241,5 +241,5 @@ def test_env_with_heading_task(heading_env):
         state = env.sim.get_state()
         r_imitation, _ = env.imitation_reward(state, env.reference_state())
         torch.testing.assert_close(r, task_mix(r_imitation, env.task.reward(state), 0.7, 0.3))
-        assert out["observation"].shape == (4, 200) and bool(torch.isfinite(out["observation"]).all())
+        assert out["observation"].shape == (4, 236) and bool(torch.isfinite(out["observation"]).all())
         td = out.clone()

@@ -23,10 +23,11 @@ max_grad_norm: 1.0  # separately for actor and critic
 desired_kl: 0.03  # per minibatch: actor lr /1.5 when KL > 2x this, x1.5 when KL < 1/2 of it; null = fixed actor_lr
 actor_hidden: [1024, 512]  # paper
 critic_hidden: [1024, 512]  # paper
-# std of the Gaussian policy in normalised action units ([-1, 1]). Measured on the CPU walk (32 envs x 64 steps,
-# 5 epochs): the paper's 0.05 with desired_kl 0.01 took episode length 13 -> 20 in 377k samples, 0.1 with
-# desired_kl 0.03 took it 15 -> 27 in 108k. Set 0.05 for the paper's value.
-action_std: 0.1
+# std of the Gaussian policy in normalised action units ([-1, 1] spans 4x each joint's range, so 0.03 is ~0.14 rad
+# on the chest). With the reference-action observation (env.reference_action_obs), 15 CPU minutes of the walk:
+# 0.03 took the stochastic episode length 19 -> 48 and reward/step 0.085 -> 0.42, 0.05 took 18 -> 42 and
+# 0.087 -> 0.34 (benchmarks/CPU.md). Without that observation 0.1 with desired_kl 0.03 did best. Paper: 0.05.
+action_std: 0.03
 learn_std: false  # paper: fixed std
 actor_out_init: 0.01  # last actor layer weights ~ U(-0.01, 0.01): initial actions near 0
 obs_norm_clip: 5.0  # clamp normalised observations at +-5 std

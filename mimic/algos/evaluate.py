@@ -28,16 +28,9 @@ def _info_keys(td: TensorDictBase, num_envs: int) -> list[str]:
 
 
 @torch.no_grad()
-def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: float | None = None) -> dict:
-    """Run one deterministic episode per env (Gaussian mean actions) and average over envs.
-
-    Returns ``nr`` (mean normalised return), ``episode_length`` (mean steps until the first done, ``horizon`` if
-    none), ``return`` (mean undiscounted return), ``terminated_fraction`` (episodes that ended terminated), and
-    ``<key>`` for every scalar float the env writes per step besides the standard keys (averaged over each
-    episode's steps, then over episodes).
-    """
-    horizon = int(env.eval_horizon_steps if horizon is None else horizon)
-    max_step_reward = float(env.max_step_reward if max_step_reward is None else max_step_reward)
+def _play_first_episodes(policy, env: EnvBase, horizon: int, exploration: ExplorationType):
+    """Step every env until its first ``done`` (or ``horizon`` steps); per env: return, length, terminated and
+    the per-step info sums of that first episode."""
     n = int(env.batch_size.numel())
     device = env.device
     alive = torch.ones(n, dtype=torch.bool, device=device)
@@ -45,7 +38,7 @@ def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: 
     length = torch.zeros(n, device=device)
     terminated = torch.zeros(n, dtype=torch.bool, device=device)
     info_sums: dict[str, torch.Tensor] = {}
-    with set_exploration_type(ExplorationType.DETERMINISTIC):
+    with set_exploration_type(exploration):
         td = env.reset()
         for _ in range(horizon):
             td = policy(td)
@@ -62,6 +55,20 @@ def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: 
             if not bool(alive.any()):
                 break
             td = next_td
+    return total, length, terminated, info_sums
+
+
+def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: float | None = None) -> dict:
+    """Run one deterministic episode per env (Gaussian mean actions) and average over envs.
+
+    Returns ``nr`` (mean normalised return), ``episode_length`` (mean steps until the first done, ``horizon`` if
+    none), ``return`` (mean undiscounted return), ``terminated_fraction`` (episodes that ended terminated), and
+    ``<key>`` for every scalar float the env writes per step besides the standard keys (averaged over each
+    episode's steps, then over episodes).
+    """
+    horizon = int(env.eval_horizon_steps if horizon is None else horizon)
+    max_step_reward = float(env.max_step_reward if max_step_reward is None else max_step_reward)
+    total, length, terminated, info_sums = _play_first_episodes(policy, env, horizon, ExplorationType.DETERMINISTIC)
     metrics = {
         "nr": float((total / (horizon * max_step_reward)).mean()),
         "return": float(total.mean()),
@@ -71,3 +78,16 @@ def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: 
     for key, value in info_sums.items():
         metrics[key] = float((value / length.clamp_min(1)).mean())
     return metrics
+
+
+def training_episode_length(policy, env: EnvBase, horizon: int) -> dict:
+    """Mean length and reward per step of one *stochastic* episode per env of a training env (RSI starts as
+    configured), each played to its own end. Unlike the per-iteration training log, whose episodes must end
+    inside one rollout of T steps, this has no window that favours short episodes, so the lengths of an
+    untrained and a trained policy compare fairly."""
+    total, length, _, _ = _play_first_episodes(policy, env, horizon, ExplorationType.RANDOM)
+    return {
+        "episode_length": float(length.mean()),
+        "reward_per_step": float((total / length.clamp_min(1)).mean()),
+        "unfinished_fraction": float((length >= horizon).float().mean()),
+    }

@@ -45,6 +45,10 @@ class EnvSettings:
     shard_size: int = 32
     sim_threads: int = 1
     max_body_speed: float = 100.0  # m/s; faster than this is a physics failure, not motion
+    # Append to the observation the normalized action whose PD targets are the reference pose one policy step
+    # ahead (MimicKit-style target observations, in action units). The paper gives the policy only the phase,
+    # so it must learn phase -> pose by itself; this feature turns that into copying an input (not in the paper).
+    reference_action_obs: bool = False
     seed: int = 0
 
 
@@ -93,6 +97,8 @@ class MimicEnv(EnvBase):
         self.rng.manual_seed(settings.seed)
 
         obs_dim = mimic_observation_dim(character.num_bodies) + (task.goal_dim if task is not None else 0)
+        if settings.reference_action_obs:
+            obs_dim += self.action_map.action_dim
         # Per-step task metrics (e.g. heading error) travel as info keys so evaluation can average them.
         self.metric_names = tuple(getattr(task, "metric_names", ())) if task is not None else ()
         self.observation_spec = Composite(
@@ -258,7 +264,15 @@ class MimicEnv(EnvBase):
 
     def _observe(self, state: CharacterState) -> torch.Tensor:
         phase = self.library.phase(self.clip_ids, self.motion_time)
-        obs = mimic_observation(state, phase)
+        # [paper state | reference action | task goal]: the goal stays last, where task-specific encoders find it.
+        parts = [mimic_observation(state, phase)]
+        if self.settings.reference_action_obs:
+            parts.append(self.reference_action(self.motion_time + self.policy_dt))
         if self.task is not None:
-            obs = torch.cat([obs, self.task.observe(state)], dim=-1)
-        return obs
+            parts.append(self.task.observe(state))
+        return torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]
+
+    def reference_action(self, times: torch.Tensor) -> torch.Tensor:
+        """[N, A] normalized action whose PD targets are the reference pose of every env's clip at ``times``."""
+        ref = self.library.sample(self.clip_ids, times)
+        return self.action_map.targets_to_action(ref.joint_q[:, 7:])

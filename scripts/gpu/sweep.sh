@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# CPU learning sweep: humanoid walk, 64 envs x 32 steps, one job per 2 cores; resumes jobs that exist.
+# usage: sweep.sh TOTAL_TRAINING_SECONDS KILL_AFTER_SECONDS
+S=$1; K=$2
+mkdir -p /tmp/sweep
+declare -A CFG=(
+  [A_old_default]="env.reference_action_obs=false algo.action_std=0.1"
+  [B_ref_std10]="algo.action_std=0.1"
+  [C_default]=""
+  [D_kl01]="algo.desired_kl=0.01"
+  [E_std03]="algo.action_std=0.03"
+  [F_64x32]="env.num_envs=64 train.steps_per_env=32"
+)
+for name in "${!CFG[@]}"; do
+  extra=""; [ -f /tmp/sweep/$name/metrics.csv ] && extra="resume=/tmp/sweep/$name"
+  OMP_NUM_THREADS=2 timeout -s INT $K python scripts/bench_learning.py --seconds $S --eval-every 20 \
+    --run-dir /tmp/sweep/$name -- env.sim_threads=2 ${CFG[$name]} $extra >> /tmp/sweep/$name.log 2>&1 &
+done
+wait
