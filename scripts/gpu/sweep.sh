@@ -8,7 +8,7 @@ declare -A CFG=(
   [B_ref_std10]="algo.action_std=0.1"
   [C_default]=""
   [D_kl01]="algo.desired_kl=0.01"
-  [E_std03]="algo.action_std=0.03"
+  [E_std02]="algo.action_std=0.02"
   [F_64x32]="env.num_envs=64 train.steps_per_env=32"
 )
 for name in "${!CFG[@]}"; do
