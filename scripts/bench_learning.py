@@ -46,6 +46,10 @@ def main(argv=None) -> None:
     parser.add_argument("--run-dir", type=Path, default=None, help="default: a fresh temporary directory")
     parser.add_argument("--length-envs", type=int, default=256,
                         help="envs of the before/after stochastic episode-length measurement (0: skip it)")
+    parser.add_argument("--length-horizon", type=int, default=300,
+                        help="steps at most per episode of that measurement (longer ones count as this many and "
+                             "are reported as at the limit); a character that stands still would otherwise play "
+                             "every env to the time limit")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. skill=walk algo.actor_lr=1e-4")
     args = parser.parse_args(argv)
 
@@ -76,12 +80,12 @@ def main(argv=None) -> None:
     measure_lengths = args.length_envs > 0 and not args.toy and ctx.is_main
     if measure_lengths:
         length_env = env_fn(num_envs=args.length_envs, seed=args.seed + 7)
-        before = _training_episode_length(trainer, length_env, args.seed + 7)
+        before = _training_episode_length(trainer, length_env, args.seed + 7, args.length_horizon)
     try:
         result = trainer.run()
         final = trainer.evaluate() if ctx.is_main else None
         if measure_lengths:
-            after = _training_episode_length(trainer, length_env, args.seed + 7)
+            after = _training_episode_length(trainer, length_env, args.seed + 7, args.length_horizon)
     finally:
         trainer.close()
         ctx.close()
@@ -107,10 +111,11 @@ def main(argv=None) -> None:
               f"(last {len(tail)}): x{sum(tail) / len(tail) / lengths[0]:.2f} | reward/step {first_rew:.4f} "
               f"(first 5) -> {last_rew:.4f} (last 10)")
     if measure_lengths:
-        print(f"stochastic training episodes played to their end ({args.length_envs} envs, RSI as configured): "
+        print(f"stochastic training episodes played to their end ({args.length_envs} envs, RSI as configured, "
+              f"at most {args.length_horizon} steps): "
               f"length {before['episode_length']:.1f} -> {after['episode_length']:.1f} "
               f"(x{after['episode_length'] / max(before['episode_length'], 1e-9):.2f}), reward/step "
-              f"{before['reward_per_step']:.4f} -> {after['reward_per_step']:.4f}, at the time limit "
+              f"{before['reward_per_step']:.4f} -> {after['reward_per_step']:.4f}, reaching the cap "
               f"{before['unfinished_fraction']:.2f} -> {after['unfinished_fraction']:.2f}"
               + (" (resumed: 'before' is the resumed policy)" if cfg.resume else ""))
     total_sps = result["samples"] / max(rows[-1]["wall_s"], 1e-9)
@@ -119,12 +124,12 @@ def main(argv=None) -> None:
           f"(episode length {final['eval_episode_length']:.1f}) | run dir {run_dir}")
 
 
-def _training_episode_length(trainer: Trainer, env, seed: int) -> dict:
+def _training_episode_length(trainer: Trainer, env, seed: int, horizon: int) -> dict:
     """The trainer's current policy on a training-like env, same env seed each time; global RNG left as found."""
     rng = capture_rng()
     env.set_seed(seed)
     torch.manual_seed(seed)
-    result = training_episode_length(trainer.actor, env, horizon=env.max_steps)
+    result = training_episode_length(trainer.actor, env, horizon=min(horizon, env.max_steps))
     restore_rng(rng)
     return result
 
