@@ -49,7 +49,7 @@ def make_optimizer(actor, critic, algo_cfg) -> torch.optim.Adam:
             {"params": list(critic.parameters()), "lr": algo_cfg.critic_lr, "name": "critic"},
         ],
         eps=algo_cfg.adam_eps,
-        # One fused kernel per step instead of ~10 passes over the parameters: 6x faster on the CPU (measured).
+        # One fused kernel per step instead of ~10 foreach passes over the parameters.
         fused=True,
     )
 
