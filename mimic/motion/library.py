@@ -197,7 +197,7 @@ class MotionLibrary:
         own, src = [], []
         for b in range(nb):
             p = sk.parents[b]
-            rest_identity = bool(torch.allclose(sk.local_rot[b], torch.tensor([0.0, 0.0, 0.0, 1.0])))
+            rest_identity = bool(torch.allclose(sk.local_rot[b], sk.local_rot.new_tensor([0.0, 0.0, 0.0, 1.0])))
             if p < 0:
                 src.append(0)
             elif sk.joint_types[b] == "fixed" and rest_identity:

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# call 2 (carry .gpu/2): install, then in parallel: CPU learning sweep on the host's cores, and on the GPU
-# bench_env followed by the three creatures' heading runs. Everything stops by ~570 s with a checkpoint.
+# call 2 (carry .gpu/2): install, bench_env on the GPU, then the GPU tests next to the three creatures' heading
+# runs. Everything stops by ~570 s with a checkpoint.
 set -uo pipefail
 T0=$(date +%s)
 bash .gpu/2/install.sh || exit 3
@@ -11,12 +11,13 @@ nvidia-smi --query-gpu=name,memory.total --format=csv,noheader | tee $OUT/gpu.tx
 nproc | tee -a $OUT/gpu.txt; lscpu | grep "Model name" | tee -a $OUT/gpu.txt
 python -c "import torch, warp, newton, torchrl; print('torch', torch.__version__, 'warp', warp.__version__, 'newton', newton.__version__, 'torchrl', torchrl.__version__)" | tee -a $OUT/gpu.txt
 echo "install done at $(( $(date +%s) - T0 )) s" | tee -a $OUT/gpu.txt
-bash scripts/gpu/sweep.sh ${SWEEP_SECONDS:-400} $(( 540 - ($(date +%s) - T0) )) &
-SWEEP=$!
-timeout -s INT ${ENV_SECONDS:-150} python scripts/bench_env.py --device cuda --num-envs 1024 4096 16384 --steps 200 2>&1 | grep -v "^Module" | tee $OUT/bench_env.txt
+# The GPU image's warp has no CPU compiler (runtime.llvm is None), so CPU-side sweeps cannot run there.
+timeout -s INT ${ENV_SECONDS:-110} python scripts/bench_env.py --device cuda --num-envs 4096 16384 --steps 200 2>&1 | grep -v "^Module" | tee $OUT/bench_env.txt
+(timeout 150 python -m pytest -m gpu -q -x -p no:cacheprovider 2>&1 | tail -15 > $OUT/pytest_gpu.txt) &
+TESTS=$!
 LEFT=$(( 480 - ($(date +%s) - T0) ))
 echo "creature runs get $LEFT s" | tee -a $OUT/gpu.txt
 bash scripts/gpu/creatures.sh $LEFT $(( 550 - ($(date +%s) - T0) ))
-wait $SWEEP
+wait $TESTS
 bash scripts/gpu/collect.sh
 echo "call done at $(( $(date +%s) - T0 )) s" | tee -a $OUT/gpu.txt

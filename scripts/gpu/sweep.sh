@@ -1,15 +1,16 @@
 #!/usr/bin/env bash
-# CPU learning sweep: humanoid walk, 64 envs x 32 steps, one job per 2 cores; resumes jobs that exist.
+# CPU learning sweep: humanoid walk, default 128 envs x 16 steps unless set, one job per 2 cores; resumes jobs that exist.
 # usage: sweep.sh TOTAL_TRAINING_SECONDS KILL_AFTER_SECONDS
 S=$1; K=$2
 mkdir -p /tmp/sweep
 declare -A CFG=(
-  [A_old_default]="env.reference_action_obs=false algo.action_std=0.1"
-  [B_ref_std10]="algo.action_std=0.1"
   [C_default]=""
   [D_kl01]="algo.desired_kl=0.01"
   [E_std02]="algo.action_std=0.02"
-  [F_64x32]="env.num_envs=64 train.steps_per_env=32"
+  [G_learnstd]="algo.learn_std=true"
+  [H_kl06]="algo.desired_kl=0.06"
+  [I_epochs6]="algo.num_epochs=6"
+  [J_256x16]="env.num_envs=256"
 )
 for name in "${!CFG[@]}"; do
   extra=""; [ -f /tmp/sweep/$name/metrics.csv ] && extra="resume=/tmp/sweep/$name"
