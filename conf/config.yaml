@@ -29,6 +29,11 @@ env:
   # The policy also sees the action that reproduces the next reference pose (MimicKit-style target observation;
   # not in the paper, whose policy sees only the phase: set false for the paper's observation).
   reference_action_obs: true
+  # The policy's action is added to that reference action, so an untrained policy tracks the clip open-loop and
+  # learns corrections (a residual policy; not in the paper, whose action is the PD target itself: set false).
+  # Humanoid walk, CPU, per sample at std 0.03: episode length 46 and reward 0.44/step after 512k samples against
+  # 31 and 0.20 without it (benchmarks/CPU.md).
+  residual_action: true
 
 train:
   steps_per_env: 16  # T; one iteration = num_envs * T samples (2048 on the CPU default)

@@ -39,6 +39,7 @@ class EnvCfg:
     shard_size: int = 32
     sim_threads: int = 1  # CPU: threads stepping the MuJoCo shards in parallel (mj_step releases the GIL)
     reference_action_obs: bool = False  # append the action that reproduces the next reference pose (not in the paper)
+    residual_action: bool = False  # the action is an offset from that reference action (not in the paper)
 
 
 @dataclass

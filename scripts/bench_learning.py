@@ -81,6 +81,9 @@ def main(argv=None) -> None:
     if measure_lengths:
         length_env = env_fn(num_envs=args.length_envs, seed=args.seed + 7)
         before = _training_episode_length(trainer, length_env, args.seed + 7, args.length_horizon)
+        # Printed now as well, so that a run cut short (and resumed later) still has its starting point.
+        print(f"before training: stochastic episode length {before['episode_length']:.1f}, reward/step "
+              f"{before['reward_per_step']:.4f}", flush=True)
     try:
         result = trainer.run()
         final = trainer.evaluate() if ctx.is_main else None

@@ -64,7 +64,8 @@ def main() -> None:
     parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. character=trex skill=walk")
     args = parser.parse_args()
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("config", overrides=list(args.overrides))
+        # The policies below are absolute actions (PD targets), so the residual action is off.
+        cfg = compose("config", overrides=list(args.overrides) + ["env.residual_action=false"])
     env = make_env(cfg, num_envs=args.num_envs)
     print(f"{cfg.character.name} {cfg.skill.name}: {args.num_envs} envs x {args.steps} steps, "
           f"RSI {cfg.env.rsi}, ET {cfg.env.et}")

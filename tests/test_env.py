@@ -52,7 +52,7 @@ def test_reward_is_one_at_the_reference(env4):
 
 
 def test_hold_reference_stays_up_and_zero_action_falls():
-    env = env_of("env.rsi=true", "env.et=true", num_envs=8)
+    env = env_of("env.rsi=true", "env.et=true", "env.residual_action=false", num_envs=8)
     td = env.reset()
     steps_up = int(math.ceil(0.5 * env.settings.policy_hz))
     for _ in range(steps_up):
@@ -113,7 +113,7 @@ def test_partial_reset_touches_only_masked_envs():
 
 
 def test_reference_action_observation_is_the_next_reference_pose():
-    env = env_of(num_envs=4)  # the default env.reference_action_obs=true
+    env = env_of("env.residual_action=false", num_envs=4)  # the default env.reference_action_obs=true
     td = env.reset()
     assert td["observation"].shape == (4, 197 + 36) and env.observation_spec["observation"].shape == (4, 233)
     for _ in range(3):
@@ -127,6 +127,22 @@ def test_reference_action_observation_is_the_next_reference_pose():
         assert float(dots.min()) > 1 - 1e-5
         td["action"] = td["observation"][:, 197:]
         td = env.step_and_maybe_reset(td)[1]
+
+
+def test_residual_action_is_an_offset_from_the_reference_action():
+    """env.residual_action: action a acts as (reference action + a) does without the option."""
+    plain = env_of("env.residual_action=false", num_envs=4)
+    residual = env_of("env.residual_action=true", num_envs=4)
+    for env in (plain, residual):
+        env.set_seed(5)
+    td_p, td_r = plain.reset(), residual.reset()
+    offset = torch.zeros(4, plain.action_spec.shape[-1])
+    offset[:, 0] = 0.05
+    for _ in range(5):
+        td_p["action"] = (hold_reference_action(plain) + offset).clamp(-1, 1)
+        td_r["action"] = offset.clone()
+        td_p, td_r = plain.step_and_maybe_reset(td_p)[1], residual.step_and_maybe_reset(td_r)[1]
+    torch.testing.assert_close(td_r["observation"], td_p["observation"], atol=1e-5, rtol=0)
 
 
 def test_same_seed_same_first_100_steps():

@@ -313,8 +313,8 @@ def test_holding_the_reference_keeps_the_creature_up(character):
     from mimic.envs.factory import make_env
     from tests.env_config import compose_config
 
-    env = make_env(compose_config(f"character={character}", "skill=walk", "env.rsi=true", "env.et=true"),
-                   num_envs=2)
+    env = make_env(compose_config(f"character={character}", "skill=walk", "env.rsi=true", "env.et=true",
+                                  "env.residual_action=false"), num_envs=2)
     td = env.reset()
     for _ in range(int(math.ceil(0.5 * env.settings.policy_hz))):
         ref = env.library.sample(env.clip_ids, env.motion_time + env.policy_dt)

@@ -350,7 +350,7 @@ def test_atlas_skills_play_through_the_library(libraries):
 
 
 def test_atlas_holding_its_walk_reference_stays_up():
-    env = make_env(compose_config("character=atlas", "skill=walk"), num_envs=2)
+    env = make_env(compose_config("character=atlas", "skill=walk", "env.residual_action=false"), num_envs=2)
     td = env.reset()
     for _ in range(int(math.ceil(0.5 * env.settings.policy_hz))):
         ref = env.library.sample(env.clip_ids, env.motion_time + env.policy_dt)

@@ -297,6 +297,26 @@ def test_same_inputs_give_identical_results():
     assert states_equal(a, b) and states_equal(a, threaded)
 
 
+def test_shards_of_one_size_share_the_model_and_step_independently():
+    """The second shard of a size reuses the first's MjModel (built once) with its own MjData: stepping it gives
+    bit for bit what a simulator holding just that shard gives, and the shards do not see each other's targets."""
+    shared, alone = make(4, shard_size=2), make(2, shard_size=2)
+    first, second = shared._shards
+    assert second.mj_model is first.mj_model and second.mj_data is not first.mj_data
+    gen = torch.Generator().manual_seed(3)
+    rest = rest_pose(shared)
+    for _ in range(10):
+        targets = random_targets(rest, gen)
+        shared.set_targets(targets)
+        alone.set_targets(targets[2:])
+        shared.step()
+        alone.step()
+    a, b = shared.get_state(), alone.get_state()
+    for field in ("joint_q", "joint_qd", "body_pos", "body_rot", "body_lin_vel", "body_ang_vel"):
+        assert torch.equal(getattr(a, field)[2:], getattr(b, field)), field
+    assert not torch.equal(a.joint_q[:2], a.joint_q[2:])
+
+
 def test_worlds_deterministic_and_partial_reset():
     a, b = make(3, layout="worlds"), make(3, layout="worlds")
     rest = rest_pose(a)

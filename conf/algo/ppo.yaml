@@ -23,11 +23,12 @@ max_grad_norm: 1.0  # separately for actor and critic
 desired_kl: 0.03  # per minibatch: actor lr /1.5 when KL > 2x this, x1.5 when KL < 1/2 of it; null = fixed actor_lr
 actor_hidden: [1024, 512]  # paper
 critic_hidden: [1024, 512]  # paper
-# std of the Gaussian policy in normalised action units ([-1, 1] spans 4x each joint's range, so 0.03 is ~0.14 rad
-# on the chest). With the reference-action observation (env.reference_action_obs), 15 CPU minutes of the walk:
-# 0.03 took the stochastic episode length 19 -> 48 and reward/step 0.085 -> 0.42, 0.05 took 18 -> 42 and
-# 0.087 -> 0.34 (benchmarks/CPU.md). Without that observation 0.1 with desired_kl 0.03 did best. Paper: 0.05.
-action_std: 0.03
+# std of the Gaussian policy in normalised action units ([-1, 1] spans 4x each joint's range, so 0.01 is ~0.05 rad
+# on the chest). With the residual action (env.residual_action) the noise mostly knocks an already tracking policy
+# over; humanoid walk on the CPU, per sample (benchmarks/CPU.md): after 307k samples std 0.03 / 0.02 / 0.01 gave
+# episode length 43 / 49 / 53 and reward 0.43 / 0.52 / 0.60 per step. Session 2's absolute action did best at 0.03
+# (0.05 and 0.1 were worse). Paper: 0.05.
+action_std: 0.01
 learn_std: false  # paper: fixed std
 actor_out_init: 0.01  # last actor layer weights ~ U(-0.01, 0.01): initial actions near 0
 obs_norm_clip: 5.0  # clamp normalised observations at +-5 std

@@ -59,6 +59,7 @@ def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: 
         shard_size=int(env_cfg["shard_size"]),
         sim_threads=int(env_cfg.get("sim_threads", 1)),
         reference_action_obs=bool(env_cfg.get("reference_action_obs", False)),
+        residual_action=bool(env_cfg.get("residual_action", False)),
         seed=int(seed if seed is not None else cfg.get("seed", 0)),
     )
     task_cfg = _plain(cfg.get("task")) or {"name": "none"}

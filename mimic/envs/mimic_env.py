@@ -49,6 +49,9 @@ class EnvSettings:
     # ahead (MimicKit-style target observations, in action units). The paper gives the policy only the phase,
     # so it must learn phase -> pose by itself; this feature turns that into copying an input (not in the paper).
     reference_action_obs: bool = False
+    # The policy's action is an offset from that reference action (clamped to [-1, 1] after the sum), so the
+    # untrained policy already tracks the clip open-loop and learning is about corrections (not in the paper).
+    residual_action: bool = False
     seed: int = 0
 
 
@@ -214,7 +217,11 @@ class MimicEnv(EnvBase):
             self.task.reset(env_ids, ref, self.rng)
 
     def _step(self, tensordict: TensorDict) -> TensorDict:
-        action = tensordict["action"].clamp(-1.0, 1.0)
+        action = tensordict["action"]
+        if self.settings.residual_action:
+            # The reference pose at the end of this step: the one the observation's reference action showed.
+            action = action + self.reference_action(self.motion_time + self.policy_dt)
+        action = action.clamp(-1.0, 1.0)
         self.sim.set_targets(self.action_map.action_to_targets(action))
         self.sim.step()
         self.step_count += 1

@@ -3,16 +3,17 @@
 Two layouts of the same MuJoCo physics (built through Newton's ``SolverMuJoCo`` from one MJCF):
 
 * ``"one_world"`` (CPU): MuJoCo C. The characters are articulations of *one* MuJoCo world, spaced
-  ``env_spacing`` apart on a grid, and the batch is cut into shards of at most ``shard_size`` characters, one
-  Newton model + solver each, because solver start-up grows faster than linearly with the world's size.
+  ``env_spacing`` apart on a grid, and the batch is cut into shards of at most ``shard_size`` characters, because
+  solver start-up grows faster than linearly with the world's size. Shards of one size are the same model: the
+  first is built through Newton, the others share its Newton model, solver maps and MjModel and get a copy of
+  its MjData (Newton's conversion of 32 dragons takes ~1 min, most of it adding parent-child excludes).
   Newton builds the MuJoCo model and converts coordinates, but a policy step runs MuJoCo directly:
   targets -> ``ctrl`` once (Newton's conversion, redone in torch from Newton's actuator maps),
   ``mujoco.mj_step(nstep=substeps)``, then MuJoCo -> Newton state once (Newton's converter and FK).
   Stepping through ``SolverMuJoCo.step`` instead costs ~1 ms of Python per *substep* and shard, and rounds the
   state to float32 every substep. The PD actuators, torque limits and contacts are those Newton compiled, so
   the physics is the same. ``mj_step`` releases the GIL, so ``threads > 1`` steps shards concurrently.
-  One caveat of sharing a world: when a character blows up, MuJoCo resets the *whole* MjData, so every
-  character of that shard is reported as NaN (and must be reset by the caller).
+  MuJoCo's auto-reset is off, so a character that blows up keeps its non-finite rows and is reset alone.
 * ``"worlds"`` (GPU; also runs on CPU): MuJoCo-Warp over ``replicate``d separate worlds, the substep loop
   captured once in a Warp graph (CUDA graph on GPU; Warp also replays graphs on CPU). Partial resets write into
   the captured arrays in place.
@@ -24,6 +25,7 @@ a ball PD target is the child-frame-in-parent-frame quaternion, a hinge target i
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -146,16 +148,26 @@ class _CtrlMap:
 class _OneWorldShard:
     """Up to ``shard_size`` characters in one MuJoCo C world, built through Newton."""
 
-    def __init__(self, character, count, spacing, friction, coords, dofs, bodies):
+    def __init__(self, character, count, spacing, friction, coords, dofs, bodies,
+                 template: _OneWorldShard | None = None):
+        """``template``: a freshly built shard of the same ``count`` whose model is shared (never stepped yet)."""
         self.count, self.coords, self.dofs, self.bodies = count, coords, dofs, bodies
         self.origins = _grid(count, spacing)
-        self.model = _scene(character, count, False, self.origins, friction, "cpu")
-        self.solver = newton.solvers.SolverMuJoCo(self.model, use_mujoco_cpu=True, separate_worlds=False)
-        self.mj_model, self.mj_data = self.solver.mj_model, self.solver.mj_data
-        # By default MuJoCo answers a non-finite coordinate by resetting the whole MjData, i.e. every character of
-        # the shard. Without the auto-reset the bad values stay in that character's rows (characters share no
-        # constraints), the env sees just that one as non-finite and resets it alone.
-        self.mj_model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
+        if template is None:
+            self.model = _scene(character, count, False, self.origins, friction, "cpu")
+            self.solver = newton.solvers.SolverMuJoCo(self.model, use_mujoco_cpu=True, separate_worlds=False)
+            self.mj_model, self.mj_data = self.solver.mj_model, self.solver.mj_data
+            # By default MuJoCo answers a non-finite coordinate by resetting the whole MjData, i.e. every character
+            # of the shard. Without the auto-reset the bad values stay in that character's rows (characters share
+            # no constraints), the env sees just that one as non-finite and resets it alone.
+            self.mj_model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
+        else:
+            if template.count != count:
+                raise ValueError(f"a template shard of {template.count} characters cannot serve {count}")
+            # Only read from here on: Newton's model and the solver's index maps (coordinate conversion), and the
+            # MjModel (physics). Every shard steps its own MjData and Newton state.
+            self.model, self.solver, self.mj_model = template.model, template.solver, template.mj_model
+            self.mj_data = copy.copy(template.mj_data)  # MjData's copy is a deep copy (mj_copyData)
         self.state, self.control = self.model.state(), self.model.control()
         newton.eval_fk(self.model, self.model.joint_q, self.model.joint_qd, self.state)
         # Zero-copy torch views of the Newton arrays (CPU: same memory).
@@ -359,7 +371,12 @@ class Simulator:
         dims = (self.num_coords, self.num_dofs, self.num_bodies)
         if layout == "one_world":
             sizes = [min(shard_size, num_envs - start) for start in range(0, num_envs, shard_size)]
-            self._shards = [_OneWorldShard(character, n, env_spacing, friction, *dims) for n in sizes]
+            built: dict[int, _OneWorldShard] = {}
+            self._shards = []
+            for n in sizes:
+                shard = _OneWorldShard(character, n, env_spacing, friction, *dims, template=built.get(n))
+                built.setdefault(n, shard)
+                self._shards.append(shard)
             self._shard_start = np.cumsum([0] + sizes)
             self._pool = ThreadPoolExecutor(threads) if threads > 1 and len(sizes) > 1 else None
             self._origins = torch.cat([s.origins_t for s in self._shards])

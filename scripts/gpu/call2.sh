@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # call 2 (carry .gpu/2): install, bench_env on the GPU, then the GPU tests next to the three creatures' heading
-# runs. Everything stops by ~570 s with a checkpoint.
+# runs. Everything stops by ~500 s (KILL_AT) with a checkpoint.
 set -uo pipefail
 T0=$(date +%s)
 bash .gpu/2/install.sh || exit 3
@@ -15,9 +15,9 @@ echo "install done at $(( $(date +%s) - T0 )) s" | tee -a $OUT/gpu.txt
 timeout -s INT ${ENV_SECONDS:-110} python scripts/bench_env.py --device cuda --num-envs 4096 16384 --steps 200 2>&1 | grep -v "^Module" | tee $OUT/bench_env.txt
 (timeout 150 python -m pytest -m gpu -q -x -p no:cacheprovider 2>&1 | tail -15 > $OUT/pytest_gpu.txt) &
 TESTS=$!
-LEFT=$(( 480 - ($(date +%s) - T0) ))
+LEFT=$(( ${TRAIN_UNTIL:-430} - ($(date +%s) - T0) ))
 echo "creature runs get $LEFT s" | tee -a $OUT/gpu.txt
-bash scripts/gpu/creatures.sh $LEFT $(( 550 - ($(date +%s) - T0) ))
+bash scripts/gpu/creatures.sh $LEFT $(( ${KILL_AT:-490} - ($(date +%s) - T0) ))
 wait $TESTS
 bash scripts/gpu/collect.sh
 echo "call done at $(( $(date +%s) - T0 )) s" | tee -a $OUT/gpu.txt
