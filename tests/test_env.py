@@ -21,8 +21,7 @@ def env4():
 
 def hold_reference_action(env):
     """The action whose PD targets are the reference pose one policy step ahead."""
-    ref = env.library.sample(env.clip_ids, env.motion_time + env.policy_dt)
-    return env.action_map.targets_to_action(ref.joint_q[:, 7:])
+    return env.reference_action(env.motion_time + env.policy_dt)
 
 
 @pytest.mark.parametrize("n", [1, 64])
