@@ -25,6 +25,16 @@ class Estimator(Enum):
     td_lambda = "td_lambda"
 
 
+class HiddenPrecision(Enum):
+    """Arithmetic of the networks' hidden layers (the output layer is always float32). ``auto`` picks bfloat16 on
+    a CPU that computes it natively (AMX or AVX512-BF16) and float32 elsewhere: on other CPUs bfloat16 is emulated
+    and slower, and on CUDA it has not been measured yet."""
+
+    float32 = "float32"
+    bfloat16 = "bfloat16"
+    auto = "auto"
+
+
 @dataclass
 class EnvCfg:
     num_envs: int = 32
@@ -70,6 +80,7 @@ class PPOCfg:
     obs_norm_clip: float = 5.0
     obs_norm_min_std: float = 1e-2
     obs_norm_freeze_samples: Optional[int] = None
+    hidden_precision: HiddenPrecision = HiddenPrecision.float32
 
 
 @dataclass

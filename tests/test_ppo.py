@@ -10,11 +10,12 @@ from torchrl.envs.utils import ExplorationType, check_env_specs, set_exploration
 
 from mimic.algos.evaluate import evaluate
 from mimic.algos.logger import read_metrics
-from mimic.algos.networks import actor_normalizer, build_actor_critic
+from mimic.algos import networks
+from mimic.algos.networks import MixedPrecisionMLP, actor_normalizer, build_actor_critic, hidden_layers_in_bf16
 from mimic.algos.normalizer import RunningNormalizer
 from mimic.algos.ppo import AdaptiveKL, compute_advantages, explained_variance, kl_estimate, make_loss, refresh_log_prob
 from mimic.algos.trainer import Trainer
-from mimic.config import Config
+from mimic.config import Config, HiddenPrecision
 from tests.toy_env import ToyTrackingEnv, make_toy_env
 
 
@@ -88,6 +89,40 @@ def test_networks_share_normalizer_and_start_near_zero():
     assert not any(p.requires_grad for n, p in actor.named_parameters() if "scale" in n)
     learned, _, _ = build_actor_critic(8, 3, small_cfg(learn_std=True).algo)
     assert any("state_independent_scale" in n for n, _ in learned.named_parameters())
+
+
+def test_bf16_hidden_layers_keep_names_float32_outputs_and_gradients():
+    torch.manual_seed(0)
+    plain, plain_critic, _ = build_actor_critic(8, 3, small_cfg().algo)
+    mixed, mixed_critic, _ = build_actor_critic(8, 3, small_cfg(hidden_precision="bfloat16").algo)
+    assert any(isinstance(m, MixedPrecisionMLP) for m in mixed.modules())
+    assert not any(isinstance(m, MixedPrecisionMLP) for m in plain.modules())
+    # Same parameter names: a float32 checkpoint loads into the mixed-precision networks and back.
+    mixed.load_state_dict(plain.state_dict())
+    mixed_critic.load_state_dict(plain_critic.state_dict())
+    mlp = next(m for m in mixed.modules() if isinstance(m, MixedPrecisionMLP))
+    hidden_dtypes = []
+    mlp[0].register_forward_hook(lambda module, args, out: hidden_dtypes.append(out.dtype))
+    td = TensorDict(observation=torch.randn(64, 8), batch_size=[64])
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        a, b = plain(td.clone()), mixed(td.clone())
+    assert hidden_dtypes == [torch.bfloat16]
+    assert b["loc"].dtype == torch.float32 and mixed_critic(td.clone())["state_value"].dtype == torch.float32
+    # bfloat16 keeps 8 mantissa bits: close to the float32 network but not equal to it.
+    diff = (a["loc"] - b["loc"]).abs().max()
+    assert 0 < diff < 0.01 * a["loc"].abs().max()
+    mixed_critic(td.clone())["state_value"].sum().backward()
+    grads = [p.grad for p in mixed_critic.parameters() if p.requires_grad]
+    assert all(g is not None and g.dtype == torch.float32 and g.abs().sum() > 0 for g in grads)
+
+
+def test_hidden_precision_auto_follows_native_bf16_support(monkeypatch):
+    assert not hidden_layers_in_bf16("float32", "cpu")
+    assert hidden_layers_in_bf16(HiddenPrecision.bfloat16, "cpu")
+    for native in (True, False):
+        monkeypatch.setattr(networks, "cpu_has_native_bf16", lambda native=native: native)
+        assert hidden_layers_in_bf16("auto", "cpu") is native
+    assert not hidden_layers_in_bf16("auto", "meta")
 
 
 # ------------------------------------------------------------------------------------------------------ loss

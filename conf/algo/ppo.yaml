@@ -34,3 +34,7 @@ actor_out_init: 0.01  # last actor layer weights ~ U(-0.01, 0.01): initial actio
 obs_norm_clip: 5.0  # clamp normalised observations at +-5 std
 obs_norm_min_std: 0.01
 obs_norm_freeze_samples: null  # stop updating the normaliser after this many samples (null: never)
+# Hidden layers in bfloat16 autocast, output layers in float32 (MixedPrecisionMLP): float32 | bfloat16 | auto
+# (auto: bfloat16 on CPUs with AMX / AVX512-BF16, where it halves the update's time at equal learning per sample
+# (benchmarks/CPU.md); float32 on other CPUs, which emulate it, and on CUDA, where it is not measured yet).
+hidden_precision: auto

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from pathlib import Path
 
 import torch
 from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
@@ -15,6 +16,7 @@ from torch import nn
 from torchrl.modules import MLP, IndependentNormal, ProbabilisticActor, ValueOperator
 
 from mimic.algos.normalizer import RunningNormalizer
+from mimic.config import HiddenPrecision
 
 OBS_KEY = "observation"
 
@@ -28,8 +30,47 @@ def make_normalizer(obs_dim: int, algo_cfg) -> RunningNormalizer:
     )
 
 
-def _mlp(in_dim: int, out_dim: int, hidden: Sequence[int]) -> MLP:
-    return MLP(in_features=in_dim, out_features=out_dim, num_cells=list(hidden), activation_class=nn.ReLU)
+class MixedPrecisionMLP(nn.Sequential):
+    """An MLP whose hidden layers run under bfloat16 autocast while the output layer stays float32.
+
+    The output stays float32 because the policy mean is read at the scale of a small std (0.01): bfloat16's 8-bit
+    mantissa would put its rounding error in the log-probabilities. Children and parameter names are those of the
+    MLP it is made from, so a checkpoint loads into either form.
+    """
+
+    def __init__(self, mlp: nn.Sequential):
+        super().__init__(*mlp)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        *hidden, out = self
+        with torch.autocast(device_type=x.device.type, dtype=torch.bfloat16):
+            for layer in hidden:
+                x = layer(x)
+        return out(x.float())
+
+
+def cpu_has_native_bf16() -> bool:
+    """AMX or AVX512-BF16 in /proc/cpuinfo (Linux); anything else counts as emulated."""
+    try:
+        flags = set(Path("/proc/cpuinfo").read_text().split())
+    except OSError:
+        return False
+    return bool(flags & {"amx_bf16", "avx512_bf16"})
+
+
+def hidden_layers_in_bf16(precision, device) -> bool:
+    """Resolve ``algo.hidden_precision`` for ``device``."""
+    precision = precision if isinstance(precision, HiddenPrecision) else HiddenPrecision[str(precision)]
+    if precision is not HiddenPrecision.auto:
+        return precision is HiddenPrecision.bfloat16
+    # CUDA stays float32 under auto until a GPU run has compared the two.
+    device = torch.device("cpu" if device is None else device)
+    return device.type == "cpu" and cpu_has_native_bf16()
+
+
+def _mlp(in_dim: int, out_dim: int, hidden: Sequence[int], bf16: bool = False) -> nn.Sequential:
+    mlp = MLP(in_features=in_dim, out_features=out_dim, num_cells=list(hidden), activation_class=nn.ReLU)
+    return MixedPrecisionMLP(mlp) if bf16 else mlp
 
 
 def _last_linear(module: nn.Module) -> nn.Linear:
@@ -44,13 +85,14 @@ def make_actor(
     learn_std: bool,
     out_init: float,
     action_spec=None,
+    bf16: bool = False,
 ) -> ProbabilisticActor:
     """Gaussian policy ``N(mlp(norm(obs)), std)`` with a state-independent std (a buffer when fixed).
 
     Actions are not squashed or clipped here: the log-probabilities stay those of the sampled values, and the
     env clamps to its bounds.
     """
-    mlp = _mlp(normalizer.size, action_dim, hidden)
+    mlp = _mlp(normalizer.size, action_dim, hidden, bf16)
     last = _last_linear(mlp)
     nn.init.uniform_(last.weight, -out_init, out_init)
     nn.init.zeros_(last.bias)
@@ -68,9 +110,9 @@ def make_actor(
     )
 
 
-def make_critic(normalizer: RunningNormalizer, hidden: Sequence[int]) -> ValueOperator:
+def make_critic(normalizer: RunningNormalizer, hidden: Sequence[int], bf16: bool = False) -> ValueOperator:
     """State value ``V(norm(obs))`` written to ``"state_value"``."""
-    return ValueOperator(nn.Sequential(normalizer, _mlp(normalizer.size, 1, hidden)), in_keys=[OBS_KEY])
+    return ValueOperator(nn.Sequential(normalizer, _mlp(normalizer.size, 1, hidden, bf16)), in_keys=[OBS_KEY])
 
 
 def actor_normalizer(actor: ProbabilisticActor) -> RunningNormalizer:
@@ -86,6 +128,7 @@ def action_std(actor: ProbabilisticActor) -> torch.Tensor:
 def build_actor_critic(obs_dim: int, action_dim: int, algo_cfg, action_spec=None, device=None):
     """(actor, critic, normalizer) from the ``algo`` config section, on ``device``."""
     normalizer = make_normalizer(obs_dim, algo_cfg)
+    bf16 = hidden_layers_in_bf16(algo_cfg.get("hidden_precision", HiddenPrecision.float32), device)
     actor = make_actor(
         normalizer,
         action_dim,
@@ -94,8 +137,9 @@ def build_actor_critic(obs_dim: int, action_dim: int, algo_cfg, action_spec=None
         algo_cfg.learn_std,
         algo_cfg.actor_out_init,
         action_spec=action_spec,
+        bf16=bf16,
     )
-    critic = make_critic(normalizer, algo_cfg.critic_hidden)
+    critic = make_critic(normalizer, algo_cfg.critic_hidden, bf16)
     if device is not None:
         actor.to(device)
         critic.to(device)
