@@ -20,7 +20,11 @@ adam_eps: 1.0e-5
 num_epochs: 3  # passes over each batch; 3 keeps the CPU update at ~1/3 of an iteration
 num_minibatches: 4  # minibatch = num_envs * steps_per_env / num_minibatches
 max_grad_norm: 1.0  # separately for actor and critic
-desired_kl: 0.03  # per minibatch: actor lr /1.5 when KL > 2x this, x1.5 when KL < 1/2 of it; null = fixed actor_lr
+# desired_kl 0.3, not rsl_rl's 0.01: a KL is measured in units of the std, and with std 0.01 a KL of 0.03 over the
+# humanoid's 36 action dimensions lets the mean move only ~4% of a std per minibatch. Humanoid walk, CPU, per sample
+# (benchmarks/CPU.md), training episode length after 154k samples at 0.03 / 0.1 / 0.3 / 1.0: 46.6 / 50.1 / 53.6 / 56.9;
+# after 307k: 51.5 at 0.03, 64.2 at 0.3. A fixed actor lr of 1e-4 broke the policy at once (reward 0.44 -> 0.12).
+desired_kl: 0.3  # per minibatch: actor lr /1.5 when KL > 2x this, x1.5 when KL < 1/2 of it; null = fixed actor_lr
 actor_hidden: [1024, 512]  # paper
 critic_hidden: [1024, 512]  # paper
 # std of the Gaussian policy in normalised action units ([-1, 1] spans 4x each joint's range, so 0.01 is ~0.05 rad
