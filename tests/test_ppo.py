@@ -122,7 +122,7 @@ def test_hidden_precision_auto_follows_native_bf16_support(monkeypatch):
     for native in (True, False):
         monkeypatch.setattr(networks, "cpu_has_native_bf16", lambda native=native: native)
         assert hidden_layers_in_bf16("auto", "cpu") is native
-    assert not hidden_layers_in_bf16("auto", "meta")
+    assert not hidden_layers_in_bf16("auto", "cuda")  # float32 on GPUs until measured there
 
 
 # ------------------------------------------------------------------------------------------------------ loss
