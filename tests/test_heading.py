@@ -243,3 +243,24 @@ def test_env_with_heading_task(heading_env):
         torch.testing.assert_close(r, task_mix(r_imitation, env.task.reward(state), 0.7, 0.3))
         assert out["observation"].shape == (4, 236) and bool(torch.isfinite(out["observation"]).all())
         td = out.clone()
+
+
+def test_env_resume_state_carries_the_task_goals(heading_env):
+    env = heading_env
+    td = env.reset()
+    gen = torch.Generator().manual_seed(1)
+    for _ in range(3):
+        td["action"] = torch.rand(4, 36, generator=gen) * 2 - 1
+        td = env.step(td)["next"].clone()
+    saved = env.get_resume_state()
+    goals = {key: saved[f"task.{key}"].clone() for key in ("target_angle", "target_speed", "steps_to_change")}
+    set_goal(env.task, [10.0, 20.0, 30.0, 40.0], [0.5, 0.5, 0.5, 0.5])  # what a fresh env would hold instead
+    env.task.steps_to_change = torch.full((4,), 7)
+    env.set_resume_state(saved)
+    for key, value in goals.items():
+        assert torch.equal(getattr(env.task, key), value), key
+    wrong = dict(saved, **{"task.steps_to_change": torch.zeros(3, dtype=torch.long),
+                           "task.target_angle": torch.zeros(4)})
+    with pytest.raises(ValueError, match="steps_to_change"):
+        env.set_resume_state(wrong)
+    assert torch.equal(env.task.target_angle, goals["target_angle"])  # nothing changed before the error

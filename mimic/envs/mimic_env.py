@@ -11,6 +11,7 @@ non-looping clip (-> ``truncated``), or when the physics of that env blows up (-
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import torch
@@ -144,9 +145,9 @@ class MimicEnv(EnvBase):
     def get_resume_state(self) -> dict[str, torch.Tensor]:
         """What a checkpoint needs to continue these episodes: the clock of every env, its clip, the physics
         coordinates and the env's RNG (MuJoCo's solver warm-start is not included, so a resumed step matches an
-        uninterrupted one to solver tolerance rather than bit for bit)."""
+        uninterrupted one to solver tolerance rather than bit for bit), and the task's goals under ``task.``."""
         state = self.sim.get_state()
-        return {
+        resume = {
             "clip_ids": self.clip_ids.clone(),
             "start_time": self.start_time.clone(),
             "step_count": self.step_count.clone(),
@@ -155,6 +156,9 @@ class MimicEnv(EnvBase):
             "rng": self.rng.get_state(),
             "sim_failures": torch.tensor(self.sim_failures),
         }
+        if self.task is not None:
+            resume.update({f"task.{key}": value for key, value in self.task.get_resume_state().items()})
+        return resume
 
     def set_resume_state(self, state: dict[str, torch.Tensor]) -> None:
         n = self.batch_size[0]
@@ -163,6 +167,13 @@ class MimicEnv(EnvBase):
                 f"checkpointed env state is for {state['joint_q'].shape[0]} envs of {state['joint_q'].shape[1]} "
                 f"coordinates; this env has {n} of {self.sim.num_coords}"
             )
+        # First, so that goals for another number of envs raise before anything has changed.
+        task_state = {key[len("task."):]: value for key, value in state.items() if key.startswith("task.")}
+        if self.task is not None and task_state:
+            self.task.set_resume_state(task_state)
+        elif self.task is not None:
+            warnings.warn("the checkpoint holds no task goals (written before they were saved): the envs keep the "
+                          "goals they have now")
         self.clip_ids.copy_(state["clip_ids"])
         self.start_time.copy_(state["start_time"])
         self.step_count.copy_(state["step_count"])

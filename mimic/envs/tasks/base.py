@@ -24,3 +24,9 @@ class Task(Protocol):
 
     def step(self, state: CharacterState, rng: torch.Generator) -> None:
         """Advance goal dynamics by one policy step (e.g. change the heading at random times)."""
+
+    def get_resume_state(self) -> dict[str, torch.Tensor]:
+        """Every env's current goal, for a checkpoint (copies)."""
+
+    def set_resume_state(self, state: dict[str, torch.Tensor]) -> None:
+        """Restore goals written by ``get_resume_state`` (a ValueError if they are for another number of envs)."""

@@ -142,6 +142,22 @@ class HeadingTask:
         self.target_speed = torch.where(due, self._uniform(n, self.speed_min, self.speed_max, rng), self.target_speed)
         self.steps_to_change = torch.where(due, self._hold_steps(n, rng), self.steps_to_change)
 
+    _RESUME_KEYS = ("target_angle", "target_speed", "steps_to_change")
+
+    def get_resume_state(self) -> dict[str, torch.Tensor]:
+        return {key: getattr(self, key).clone() for key in self._RESUME_KEYS}
+
+    def set_resume_state(self, state: dict[str, torch.Tensor]) -> None:
+        missing = [key for key in self._RESUME_KEYS if key not in state]
+        if missing:
+            raise ValueError(f"heading task resume state lacks {missing}")
+        for key in self._RESUME_KEYS:
+            if state[key].shape != (self.num_envs,):
+                raise ValueError(f"heading task resume state '{key}' has shape {tuple(state[key].shape)}; this task "
+                                 f"has {self.num_envs} envs")
+        for key in self._RESUME_KEYS:
+            setattr(self, key, state[key].to(device=self.device, dtype=getattr(self, key).dtype).clone())
+
     def metrics(self, state: CharacterState) -> dict[str, torch.Tensor]:
         """Per-env evaluation numbers, each [N] float: see ``planar_heading_metrics``."""
         return planar_heading_metrics(state.root_lin_vel, state.root_rot, self.target_angle)
