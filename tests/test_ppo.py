@@ -321,6 +321,25 @@ def test_trainer_writes_csv_tensorboard_and_checkpoints(tmp_path):
     assert OmegaConf.load(run / "config.yaml").env.num_envs == 8
 
 
+def test_trainer_checkpoints_the_precision_auto_resolved_to(tmp_path, monkeypatch):
+    from mimic.algos.checkpoint import load_latest
+    from mimic.algos.policy_io import load_policy
+
+    monkeypatch.setattr(networks, "cpu_has_native_bf16", lambda: True)
+    cfg = toy_cfg(tmp_path, max_iterations=1, eval_every=0)
+    cfg.algo.hidden_precision = "auto"
+    trainer = Trainer(cfg, make_toy_env, progress=False)
+    trainer.run()
+    trainer.close()
+    assert any(isinstance(m, MixedPrecisionMLP) for m in trainer.actor.modules())
+    _, state = load_latest(tmp_path / "run", map_location="cpu")
+    assert state["config"]["algo"]["hidden_precision"] == "bfloat16"
+    # A machine whose auto would give float32 still replays the policy as it was trained.
+    monkeypatch.setattr(networks, "cpu_has_native_bf16", lambda: False)
+    loaded = load_policy(tmp_path / "run", make_toy_env(num_envs=2, eval_mode=True, seed=0))
+    assert any(isinstance(m, MixedPrecisionMLP) for m in loaded.actor.modules())
+
+
 def test_trainer_stops_on_samples_and_wall_clock(tmp_path):
     trainer = Trainer(toy_cfg(tmp_path, max_samples=300, eval_every=0), make_toy_env, progress=False)
     assert trainer.run()["samples"] == 384  # 3 iterations of 128 reach 300

@@ -44,8 +44,9 @@ from mimic.algos.checkpoint import (
 from mimic.algos.distributed import SingleProcess, agreed_choice, update_normalizer
 from mimic.algos.evaluate import evaluate
 from mimic.algos.logger import RunLogger
-from mimic.algos.networks import OBS_KEY, build_actor_critic
+from mimic.algos.networks import OBS_KEY, build_actor_critic, hidden_layers_in_bf16
 from mimic.algos.ppo import PPOUpdater, compute_advantages, make_loss, make_optimizer, refresh_log_prob
+from mimic.config import HiddenPrecision
 
 EnvFn = Callable[..., EnvBase]  # env_fn(num_envs=..., eval_mode=..., seed=...) -> EnvBase
 # Config sections that define the learning problem; a resume that changes them gets a warning.
@@ -122,6 +123,10 @@ class Trainer:
         self.steps_per_env = int(cfg.train.steps_per_env)
         obs_dim = self.env.observation_spec[OBS_KEY].shape[-1]
         action_dim = self.env.action_spec.shape[-1]
+        # `auto` becomes what this machine resolves it to, so that the checkpoint's config makes replay and
+        # evaluation elsewhere compute the policy in the precision it was trained in.
+        cfg.algo.hidden_precision = (HiddenPrecision.bfloat16 if hidden_layers_in_bf16(
+            cfg.algo.get("hidden_precision", HiddenPrecision.float32), self.device) else HiddenPrecision.float32)
         self.actor, self.critic, self.normalizer = build_actor_critic(
             obs_dim, action_dim, cfg.algo, action_spec=self.env.action_spec, device=self.device
         )
