@@ -18,4 +18,5 @@ PY
   done
 done
 bash scripts/gpu/collect.sh
-echo "watched $(( $(date +%s) - T0 )) s; runs alive: $(pgrep -fc bench_learning.py)"
+# (pgrep would also count a run's forked helpers, which share its command line.)
+echo "watched $(( $(date +%s) - T0 )) s; runs finished: $(cat /tmp/gpu/*.log 2>/dev/null | grep -c "final NR") of 3"
