@@ -35,6 +35,11 @@ class HiddenPrecision(Enum):
     auto = "auto"
 
 
+def as_member(enum_cls: type[Enum], value) -> Enum:
+    """``value`` as a member of ``enum_cls``: members pass through, names (the yaml spellings) are looked up."""
+    return value if isinstance(value, enum_cls) else enum_cls[str(value)]
+
+
 @dataclass
 class EnvCfg:
     num_envs: int = 32

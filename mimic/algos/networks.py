@@ -16,7 +16,7 @@ from torch import nn
 from torchrl.modules import MLP, IndependentNormal, ProbabilisticActor, ValueOperator
 
 from mimic.algos.normalizer import RunningNormalizer
-from mimic.config import HiddenPrecision
+from mimic.config import HiddenPrecision, as_member
 
 OBS_KEY = "observation"
 
@@ -60,7 +60,7 @@ def cpu_has_native_bf16() -> bool:
 
 def hidden_layers_in_bf16(precision, device) -> bool:
     """Resolve ``algo.hidden_precision`` for ``device``."""
-    precision = precision if isinstance(precision, HiddenPrecision) else HiddenPrecision[str(precision)]
+    precision = as_member(HiddenPrecision, precision)
     if precision is not HiddenPrecision.auto:
         return precision is HiddenPrecision.bfloat16
     # CUDA stays float32 under auto until a GPU run has compared the two.

@@ -10,13 +10,9 @@ from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
 from mimic.algos.distributed import SingleProcess, mean_over_ranks, standardize, unique_params
 from mimic.algos.networks import action_std
-from mimic.config import Estimator
+from mimic.config import Estimator, as_member
 
 _ESTIMATORS = {Estimator.gae: ValueEstimators.GAE, Estimator.td_lambda: ValueEstimators.TDLambda}
-
-
-def _as_estimator(value) -> Estimator:
-    return value if isinstance(value, Estimator) else Estimator[str(value)]
 
 
 def make_loss(actor, critic, algo_cfg) -> ClipPPOLoss:
@@ -33,7 +29,7 @@ def make_loss(actor, critic, algo_cfg) -> ClipPPOLoss:
     )
     # deactivate_vmap: two plain critic calls measured faster than the vmapped one (notes/torchrl.md).
     loss.make_value_estimator(
-        _ESTIMATORS[_as_estimator(algo_cfg.estimator)],
+        _ESTIMATORS[as_member(Estimator, algo_cfg.estimator)],
         gamma=algo_cfg.gamma,
         lmbda=algo_cfg.lmbda,
         deactivate_vmap=True,
