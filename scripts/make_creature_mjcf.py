@@ -25,6 +25,7 @@ PD gains follow one rule for all characters (``mjcf_builder.static_joint_torques
 gravity torque a joint holds in the rest pose, kp = tau / 0.05 rad, kd = kp / 10 and the torque limit 3 tau;
 kp is capped at I x (280 rad/s)^2, I the pitch inertia of what the joint swings, so light feet under heavy bodies
 stay resolvable at 240 Hz physics (see MAX_JOINT_RATE), and a capped joint's torque limit is 3 kp x 0.05 rad.
+A creature's ``gain_scale`` then multiplies kp and kd, not the torque limit (Atlas: 0.5, see ``atlas``).
 ``--gains`` prints the ``joints:`` block of conf/character/<name>.yaml from it.
 
 Usage: python scripts/make_creature_mjcf.py [atlas|trex|dragon ...] [--out-dir assets/characters] [--gains]
@@ -73,6 +74,7 @@ class Creature:
     bodies: list[Body]
     feet: list[str]  # bodies whose sole boxes stand on the ground
     ball_limits: dict[str, tuple[float, float]] = field(default_factory=dict)  # action-scaling limits [rad]
+    gain_scale: float = 1.0  # kp and kd = this x the rule's; torque limits stay the rule's
 
 
 def mirror(v, side: float):
@@ -128,7 +130,12 @@ def atlas() -> Creature:
     limits = {"chest": (-0.66, 0.66), "right_shoulder": (-1.57, 1.57), "left_shoulder": (-1.57, 1.57),
               "right_hip": (-1.6, 1.6), "left_hip": (-1.6, 1.6), "right_ankle": (-0.8, 0.8),
               "left_ankle": (-0.8, 0.8)}
-    return Creature("atlas", "Atlas-like humanoid robot", bodies, ["right_ankle", "left_ankle"], limits)
+    # Half the rule's stiffness (as stiff per kg as the humanoid's hips and knees), the same strength. Humanoid-walk
+    # Atlas with the heading task on the CPU, per sample (benchmarks/CPU.md): training episode length / reward per
+    # step after 205k samples at gain_scale 1 / 0.5 / 0.35 / 0.25: 33.7 / 0.581, 46.8 / 0.639, 47.9 / 0.641,
+    # 48.2 / 0.594. The stiff PD makes the heavy robot fall sooner under the policy's corrections.
+    return Creature("atlas", "Atlas-like humanoid robot", bodies, ["right_ankle", "left_ankle"], limits,
+                    gain_scale=0.5)
 
 
 # ----------------------------------------------------------------------------------------------- T-Rex
@@ -267,6 +274,7 @@ def pd_gains(creature: Creature) -> dict[str, dict[str, float]]:
         # A capped joint's limit follows its kp: 3 tau on a light foot would let random targets spin it up by
         # ~400 rad/s per substep (measured: Atlas diverged under random actions).
         limit = TORQUE_FACTOR * kp * GAIN_ERROR
+        kp *= creature.gain_scale
         out[name] = {"kp": round3(kp), "kd": round3(kp * KD_RATIO), "torque_limit": round3(limit),
                      "limits": list(body.joint_range if body.joint == "hinge" else creature.ball_limits[name])}
     return out

@@ -42,6 +42,7 @@ FEET = {
     "dragon": ["right_wrist", "left_wrist", "right_ankle", "left_ankle"],
 }
 NAMES = list(TABLE1)
+GAIN_SCALE = {"atlas": 0.5, "trex": 1.0, "dragon": 1.0}  # kp, kd x this (scripts/make_creature_mjcf.py)
 
 
 def _generator():
@@ -253,9 +254,10 @@ def test_atlas_torso_inertia_by_hand():
 
 
 def test_gains_follow_the_static_torque_rule(character, model, rest):
-    """kp = tau / 0.05 rad capped at I_pitch (280 rad/s)^2, kd = kp / 10, limit = 3 kp 0.05 rad, recomputed from
-    MuJoCo's subtree masses and COMs (tau: the larger of the subtree's weight at its COM distance and, for leg
-    joints, the foot's share of the rest of the body at the rest's COM distance)."""
+    """kp = tau / 0.05 rad capped at I_pitch (280 rad/s)^2, limit = 3 kp 0.05 rad, then kp x the creature's gain
+    scale and kd = kp / 10, recomputed from MuJoCo's subtree masses and COMs (tau: the larger of the subtree's
+    weight at its COM distance and, for leg joints, the foot's share of the rest of the body at the rest's COM
+    distance)."""
     name = character.name
     feet = {character.body_index(f) + 1 for f in FEET[name]}
     total = model.body_subtreemass[1]
@@ -277,10 +279,10 @@ def test_gains_follow_the_static_torque_rule(character, model, rest):
             pitch += _full_inertia(model, c)[1, 1] + model.body_mass[c] * (d[0] ** 2 + d[2] ** 2)
         dof = character.joint_dof_starts[j] - 6
         kp, kd, limit = (float(t[dof]) for t in (character.kp, character.kd, character.torque_limit))
-        expected_kp = min(tau / 0.05, pitch * 280.0**2)
-        assert kp == pytest.approx(expected_kp, rel=0.006), joint
+        rule_kp = min(tau / 0.05, pitch * 280.0**2)
+        assert kp == pytest.approx(GAIN_SCALE[name] * rule_kp, rel=0.006), joint
         assert kd == pytest.approx(kp / 10, rel=0.006), joint
-        assert limit == pytest.approx(3 * 0.05 * expected_kp, rel=0.006), joint  # 3 tau unless kp is capped
+        assert limit == pytest.approx(3 * 0.05 * rule_kp, rel=0.006), joint  # 3 tau unless kp is capped
         assert limit <= 3 * tau * 1.006, joint
 
 

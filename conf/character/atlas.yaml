@@ -29,20 +29,22 @@ armature: 0.01
 # Every actuated MJCF joint, printed by `python scripts/make_creature_mjcf.py atlas --gains`: with tau the largest
 # gravity torque the joint holds in the rest pose, kp = tau / 0.05 rad [N m/rad], capped at I (280 rad/s)^2 where
 # the joint swings a light foot (I: its pitch inertia), kd = kp / 10 [N m s/rad], torque_limit = 3 kp 0.05 rad
-# [N m, per component], i.e. 3 tau where kp is not capped. `limits` [rad] are robot-like
-# ranges (hinges: the MJCF ranges) that set the action scaling as for the humanoid.
+# [N m, per component], i.e. 3 tau where kp is not capped; then kp and kd are halved (the script's gain_scale
+# 0.5: as stiff per kg as the humanoid; per sample Atlas then learns ~1.4x longer episodes than at full
+# stiffness, benchmarks/CPU.md), the torque limits kept. `limits` [rad] are robot-like ranges (hinges: the MJCF
+# ranges) that set the action scaling as for the humanoid.
 joints:
-  chest:          {kp: 4740, kd: 474, torque_limit: 711, limits: [-0.66, 0.66]}
-  right_shoulder: {kp: 955, kd: 95.5, torque_limit: 143, limits: [-1.57, 1.57]}
-  right_elbow:    {kp: 295, kd: 29.5, torque_limit: 44.3, limits: [0, 2.36]}
-  left_shoulder:  {kp: 955, kd: 95.5, torque_limit: 143, limits: [-1.57, 1.57]}
-  left_elbow:     {kp: 295, kd: 29.5, torque_limit: 44.3, limits: [0, 2.36]}
-  right_hip:      {kp: 3740, kd: 374, torque_limit: 561, limits: [-1.6, 1.6]}
-  right_knee:     {kp: 9730, kd: 973, torque_limit: 1460, limits: [-2.36, 0]}
-  right_ankle:    {kp: 2010, kd: 201, torque_limit: 302, limits: [-0.8, 0.8]}
-  left_hip:       {kp: 3740, kd: 374, torque_limit: 561, limits: [-1.6, 1.6]}
-  left_knee:      {kp: 9730, kd: 973, torque_limit: 1460, limits: [-2.36, 0]}
-  left_ankle:     {kp: 2010, kd: 201, torque_limit: 302, limits: [-0.8, 0.8]}
+  chest:          {kp: 2370, kd: 237, torque_limit: 711, limits: [-0.66, 0.66]}
+  right_shoulder: {kp: 477, kd: 47.7, torque_limit: 143, limits: [-1.57, 1.57]}
+  right_elbow:    {kp: 148, kd: 14.8, torque_limit: 44.3, limits: [0, 2.36]}
+  left_shoulder:  {kp: 477, kd: 47.7, torque_limit: 143, limits: [-1.57, 1.57]}
+  left_elbow:     {kp: 148, kd: 14.8, torque_limit: 44.3, limits: [0, 2.36]}
+  right_hip:      {kp: 1870, kd: 187, torque_limit: 561, limits: [-1.6, 1.6]}
+  right_knee:     {kp: 4860, kd: 486, torque_limit: 1460, limits: [-2.36, 0]}
+  right_ankle:    {kp: 1010, kd: 101, torque_limit: 302, limits: [-0.8, 0.8]}
+  left_hip:       {kp: 1870, kd: 187, torque_limit: 561, limits: [-1.6, 1.6]}
+  left_knee:      {kp: 4860, kd: 486, torque_limit: 1460, limits: [-2.36, 0]}
+  left_ankle:     {kp: 1010, kd: 101, torque_limit: 302, limits: [-0.8, 0.8]}
 
 end_effectors: [right_ankle, left_ankle, right_wrist, left_wrist]
 
