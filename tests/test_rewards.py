@@ -164,6 +164,53 @@ def test_com_term_position_paper_velocity_release():
     torch.testing.assert_close(release["com"], torch.full((4,), math.exp(-10 * 0.1)))
 
 
+def _with_com(cfg, **opts):
+    cfg = OmegaConf.to_container(cfg)
+    cfg["terms"]["com"].update(opts)
+    return cfg
+
+
+def test_heading_frame_com_ignores_placement_and_facing():
+    """A perfect imitation walked in another direction (a heading task's goal): the world-frame COM term of
+    the paper collapses, the heading-frame one stays 1, for the position and the velocity alike."""
+    ref = random_state(LAYOUT, seed=5)
+    sim = move_whole_character(ref, axis_angle([0.0, 0.0, 1.0], 0.8), torch.tensor([1.5, 2.0, 0.0]))
+    both = {"position_weight": 1.0, "velocity_weight": 0.1}
+    _, world = terms_of(_with_com(PAPER, **both), sim, ref)
+    _, heading = terms_of(_with_com(PAPER, frame="heading", **both), sim, ref)
+    assert torch.all(world["com"] < 1e-3)
+    torch.testing.assert_close(heading["com"], torch.ones(4))
+
+
+def test_heading_frame_com_hand_computed():
+    """Root at the origin facing +x in both; the sim's COM 0.1 m further ahead and 0.2 m lower (as seen from
+    its root), its velocity 0.5 m/s slower forward: err = 0.1^2 + 0.2^2 + 0.1 * 0.5^2 = 0.075. Then the
+    sim turned by 90 deg about its root (the ref not): in the heading frame nothing changes."""
+    ref = random_state(LAYOUT, n=1, seed=7)
+    ref.root_pos = torch.tensor([[0.0, 0.0, 0.9]])
+    ref.root_rot = torch.tensor([[0.0, 0.0, 0.0, 1.0]])
+    ref.com_pos = torch.tensor([[0.05, 0.0, 1.0]])
+    ref.com_vel = torch.tensor([[1.0, 0.0, 0.0]])
+    sim = ref.clone()
+    sim.com_pos = torch.tensor([[0.15, 0.0, 0.8]])
+    sim.com_vel = torch.tensor([[0.5, 0.0, 0.0]])
+    err = rewards.com_error(sim, ref, 1.0, 0.1, frame="heading")
+    torch.testing.assert_close(err, torch.tensor([0.075]))
+    turned = move_whole_character(sim, axis_angle([0.0, 0.0, 1.0], math.pi / 2), torch.zeros(3))
+    torch.testing.assert_close(rewards.com_error(turned, ref, 1.0, 0.1, frame="heading"), torch.tensor([0.075]))
+    # World frame, same numbers before the turn; after it the COM is at (0, 0.15) moving along +y.
+    torch.testing.assert_close(rewards.com_error(sim, ref, 1.0, 0.1), torch.tensor([0.075]))
+    world = 0.05**2 + 0.15**2 + 0.2**2 + 0.1 * (1.0**2 + 0.5**2)
+    torch.testing.assert_close(rewards.com_error(turned, ref, 1.0, 0.1), torch.tensor([world]))
+    # Height is measured from the ground under the sim: with that ground 0.2 m lower, the COM heights agree.
+    torch.testing.assert_close(
+        rewards.com_error(sim, ref, 1.0, 0.0, frame="heading", sim_ground_height=torch.tensor([-0.2])),
+        torch.tensor([0.01]),
+    )
+    with pytest.raises(ValueError, match="com frame"):
+        rewards.com_error(sim, ref, frame="root")
+
+
 def test_root_term_position():
     sim, ref = pair()
     sim.root_pos = sim.root_pos + torch.tensor([0.1, 0.0, 0.0])

@@ -19,7 +19,7 @@ terms:
     lin_vel_weight: 0.01
     ang_vel_weight: 0.001
   # err = 0.1 |dv_com|^2 (the port switches this term off: set weight 0 to match it, total then /0.9).
-  com: {weight: 0.1, scale: 10.0, position_weight: 0.0, velocity_weight: 0.1}
+  com: {weight: 0.1, scale: 10.0, position_weight: 0.0, velocity_weight: 0.1, frame: world}
 include_root_rotation: true
 # humanoid3d's DiffWeights (root 1, chest .5, neck .3, hip .5, knee .3, ankle .2, shoulder .3, elbow .2,
 # wrist 0) divided by their sum 4.8, by joint name. The wrists (weight 0) are welded in the MJCF, not joints.

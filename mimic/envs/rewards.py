@@ -156,12 +156,33 @@ def com_error(
     ref: CharacterState,
     position_weight: float = 1.0,
     velocity_weight: float = 0.0,
+    frame: str = "world",
+    sim_ground_height: torch.Tensor | float = 0.0,
 ) -> torch.Tensor:
-    """[N] position_weight |delta p_com|^2 + velocity_weight |delta v_com|^2, world frame. The paper uses
-    the position (1, 0); the released code the velocity (0, 0.1)."""
-    dp = (sim.com_pos - ref.com_pos).square().sum(-1)
-    dv = (sim.com_vel - ref.com_vel).square().sum(-1)
-    return position_weight * dp + velocity_weight * dv
+    """[N] position_weight |delta p_com|^2 + velocity_weight |delta v_com|^2. The paper uses the position (1, 0);
+    the released code the velocity (0, 0.1).
+
+    ``frame="world"`` (the paper): env-local world position and velocity. ``frame="heading"``: the COM's
+    horizontal offset from the root and its height above the ground, and its velocity, rotated into each
+    character's own heading frame (as ``end_effector_positions`` does), so that a character that walks the clip
+    in another direction than the clip's, as a heading task asks, is not penalised for it.
+    """
+    if frame == "world":
+        return position_weight * (sim.com_pos - ref.com_pos).square().sum(-1) + velocity_weight * (
+            sim.com_vel - ref.com_vel
+        ).square().sum(-1)
+    if frame != "heading":
+        raise ValueError(f"com frame must be 'world' or 'heading', got {frame!r}")
+
+    def local(state: CharacterState, ground) -> tuple[torch.Tensor, torch.Tensor]:
+        ground = torch.as_tensor(ground, dtype=state.com_pos.dtype, device=state.com_pos.device)
+        rel = torch.cat([state.com_pos[:, :2] - state.root_pos[:, :2], (state.com_pos[:, 2] - ground).unsqueeze(-1)], -1)
+        inv = heading_quat_inv(state.root_rot)
+        return quat_rotate(inv, rel), quat_rotate(inv, state.com_vel)
+
+    p_sim, v_sim = local(sim, sim_ground_height)
+    p_ref, v_ref = local(ref, 0.0)
+    return position_weight * (p_sim - p_ref).square().sum(-1) + velocity_weight * (v_sim - v_ref).square().sum(-1)
 
 
 def root_error(
@@ -211,7 +232,7 @@ _TERM_OPTIONS = {
     "pose": set(),
     "velocity": set(),
     "end_effector": {"frame", "reduce"},
-    "com": {"position_weight", "velocity_weight"},
+    "com": {"position_weight", "velocity_weight", "frame"},
     "root": {"position_weight", "rotation_weight", "lin_vel_weight", "ang_vel_weight"},
 }
 
@@ -272,7 +293,7 @@ class ImitationReward:
             if name == "end_effector":
                 return lambda s, r, g: end_effector_error(s, r, ee_ids, sim_ground_height=g, **opts)
             if name == "com":
-                return lambda s, r, g: com_error(s, r, **opts)
+                return lambda s, r, g: com_error(s, r, sim_ground_height=g, **opts)
             return lambda s, r, g: root_error(s, r, **opts)
 
         weights, scales, errors = {}, {}, {}
