@@ -5,9 +5,10 @@
 #   python scripts/train.py task=heading '+skill.clips=[walk_forward,turn_left0,turn_left1,turn_right0,turn_right1]'
 # The paper's imitation reward compares end effectors and the COM in the world frame, i.e. with the clip's own
 # straight path: a character that imitates the walk perfectly but along d* rotated by 45 or 90 deg from it keeps
-# only r_I = 0.75 of 1 from 0.5 s after the turn (humanoid walk, the EE and COM terms gone), a loss of 0.175 per
-# step after the 0.7 weight, while ignoring d* costs 0.3 (1 - r_G): less than that for turns below ~66 deg. So
-# with the paper's frames the policy has little reason to turn. To compare both in each character's heading frame:
+# only the pose and velocity terms, r_I ~ 0.75 of 1, from 0.5 s after the turn (humanoid walk; a probe that
+# rotates the clip's own states), a loss of 0.175 per step after the 0.7 weight, while ignoring d* costs
+# 0.3 (1 - r_G): less than that for turns below ~66 deg at v* = 1 m/s. So with the paper's frames the policy
+# has little reason to turn. To compare both terms in each character's heading frame instead:
 #   reward.terms.end_effector.frame=heading reward.terms.com.frame=heading
 name: heading
 imitation_weight: 0.7  # w_I (paper)

@@ -121,6 +121,12 @@ def end_effector_positions(
         return p
     if frame != "heading":
         raise ValueError(f"end-effector frame must be 'world' or 'heading', got {frame!r}")
+    return _heading_frame_points(state, p, ground_height)
+
+
+def _heading_frame_points(state: CharacterState, p: torch.Tensor, ground_height) -> torch.Tensor:
+    """[N, K, 3] world points -> their horizontal offset from the root and height above ``ground_height`` ([N],
+    [N, K] or a float), rotated into the character's heading frame."""
     ground = torch.as_tensor(ground_height, dtype=p.dtype, device=p.device)
     if ground.dim() == 1:
         ground = ground.unsqueeze(-1)
@@ -168,21 +174,17 @@ def com_error(
     in another direction than the clip's, as a heading task asks, is not penalised for it.
     """
     if frame == "world":
-        return position_weight * (sim.com_pos - ref.com_pos).square().sum(-1) + velocity_weight * (
-            sim.com_vel - ref.com_vel
-        ).square().sum(-1)
-    if frame != "heading":
+        p_sim, p_ref, v_sim, v_ref = sim.com_pos, ref.com_pos, sim.com_vel, ref.com_vel
+    elif frame == "heading":
+        p_sim = _heading_frame_points(sim, sim.com_pos.unsqueeze(1), sim_ground_height).squeeze(1)
+        p_ref = _heading_frame_points(ref, ref.com_pos.unsqueeze(1), 0.0).squeeze(1)
+        v_sim = quat_rotate(heading_quat_inv(sim.root_rot), sim.com_vel)
+        v_ref = quat_rotate(heading_quat_inv(ref.root_rot), ref.com_vel)
+    else:
         raise ValueError(f"com frame must be 'world' or 'heading', got {frame!r}")
-
-    def local(state: CharacterState, ground) -> tuple[torch.Tensor, torch.Tensor]:
-        ground = torch.as_tensor(ground, dtype=state.com_pos.dtype, device=state.com_pos.device)
-        rel = torch.cat([state.com_pos[:, :2] - state.root_pos[:, :2], (state.com_pos[:, 2] - ground).unsqueeze(-1)], -1)
-        inv = heading_quat_inv(state.root_rot)
-        return quat_rotate(inv, rel), quat_rotate(inv, state.com_vel)
-
-    p_sim, v_sim = local(sim, sim_ground_height)
-    p_ref, v_ref = local(ref, 0.0)
-    return position_weight * (p_sim - p_ref).square().sum(-1) + velocity_weight * (v_sim - v_ref).square().sum(-1)
+    dp = (p_sim - p_ref).square().sum(-1)
+    dv = (v_sim - v_ref).square().sum(-1)
+    return position_weight * dp + velocity_weight * dv
 
 
 def root_error(
