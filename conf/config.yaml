@@ -1,13 +1,13 @@
 # mimic entry config. Schema (types, every allowed key): mimic/config.py, registered as `base_config`.
-# `_self_` comes right after the schema so that the groups below (e.g. a task yaml with `# @package _global_`
-# that sets env.time_limit_s) override the values of this file, not the other way round.
+# `_self_` comes right after the schema so that the groups below (e.g. conf/task/heading.yaml, a `# @package
+# _global_` file that also sets reward options) override the values of this file, not the other way round.
 defaults:
   - base_config
   - _self_
   - character: humanoid
   - skill: walk
-  - task: none
   - reward: paper
+  - task: none  # after reward: a task may set reward options (conf/task/heading.yaml)
   - algo: ppo
 
 seed: 0
