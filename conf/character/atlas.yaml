@@ -48,7 +48,8 @@ joints:
 
 end_effectors: [right_ankle, left_ankle, right_wrist, left_wrist]
 
-# Ground contact of any of these ends an episode (early termination): everything but the feet.
+# Ground contact of any of these ends an episode (early termination): everything but the feet; a skill's own
+# `fall_contact_bodies` (conf/skill/*.yaml) overrides it.
 fall_contact_bodies: [root, chest, right_shoulder, right_elbow, right_wrist, left_shoulder, left_elbow, left_wrist,
                       right_hip, right_knee, left_hip, left_knee]
 

@@ -86,7 +86,8 @@ joints:
 # Feet (front paws are the wrist bodies), then the head and the wing tips.
 end_effectors: [right_wrist, left_wrist, right_ankle, left_ankle, head, right_wing_tip, left_wing_tip]
 
-# Ground contact of any of these ends an episode (early termination): everything but the four feet.
+# Ground contact of any of these ends an episode (early termination): everything but the four feet; a skill's
+# own `fall_contact_bodies` (conf/skill/*.yaml) overrides it.
 fall_contact_bodies: [root, chest, neck0, neck1, neck2, head, right_shoulder, right_elbow, left_shoulder, left_elbow,
                       right_wing_shoulder, right_wing_elbow, right_wing_wrist, right_wing_tip, left_wing_shoulder,
                       left_wing_elbow, left_wing_wrist, left_wing_tip, tail0, tail1, tail2, tail3, tail4, tail5,

@@ -46,7 +46,10 @@ joints:
 
 end_effectors: [right_ankle, left_ankle, right_wrist, left_wrist]
 
-# Ground contact of any of these ends an episode (early termination): everything but the feet.
+# Ground contact of any of these ends an episode (early termination): everything but the feet. A skill's own
+# `fall_contact_bodies` (conf/skill/*.yaml) overrides it. DeepMimic's args files give humanoid3d body ids: 0 root,
+# 1 chest, 2 neck, 3-5 right hip/knee/ankle, 6-8 right shoulder/elbow/wrist, 9-11 left hip/knee/ankle, 12-14 left
+# shoulder/elbow/wrist (link order of pybullet_data/humanoid/humanoid.urdf); this list is their 0-4 6-10 12-14.
 fall_contact_bodies: [root, chest, neck, right_shoulder, right_elbow, right_wrist, left_shoulder, left_elbow,
                       left_wrist, right_hip, right_knee, left_hip, left_knee]
 

@@ -59,7 +59,8 @@ joints:
 
 end_effectors: [right_ankle, left_ankle, head]
 
-# Ground contact of any of these ends an episode (early termination): everything but the feet.
+# Ground contact of any of these ends an episode (early termination): everything but the feet; a skill's own
+# `fall_contact_bodies` (conf/skill/*.yaml) overrides it.
 fall_contact_bodies: [root, chest, neck0, neck1, head, right_shoulder, right_elbow, left_shoulder, left_elbow,
                       tail0, tail1, tail2, tail3, tail4, right_hip, right_knee, left_hip, left_knee]
 

@@ -64,7 +64,7 @@ class Character:
     torque_limit: torch.Tensor  # [num_dofs - 6] N m, per component
     armature: torch.Tensor  # [num_dofs - 6] kg m^2 added to each actuated DoF's inertia (stabilises light links)
     end_effector_ids: tuple[int, ...]  # body indices
-    fall_contact_body_ids: tuple[int, ...]  # body indices
+    fall_contact_body_ids: tuple[int, ...]  # body indices; a skill's own list overrides it (envs/factory.py)
     clip_joint_map: dict[str, int]  # clip joint name -> index into joint_names
     skills: dict[str, str]  # skill -> clip name or path, as configured
 
@@ -135,6 +135,17 @@ class Character:
             raise ValueError(
                 f"character '{self.name}' has no body '{body}' (bodies: {list(self.body_names)})"
             ) from None
+
+    def body_ids(self, bodies, key: str) -> tuple[int, ...]:
+        """Indices of the body names ``bodies`` (a list, e.g. a skill's ``fall_contact_bodies``); anything else, or
+        a name that is not a body of this character, raises a ValueError naming ``key`` and the bodies."""
+        if isinstance(bodies, (str, bytes)) or not isinstance(bodies, (list, tuple)):
+            raise ValueError(f"{key}: expected a list of body names of character '{self.name}', got {bodies!r}")
+        unknown = [b for b in bodies if b not in self.body_names]
+        if unknown:
+            raise ValueError(f"{key}: no body {', '.join(map(repr, unknown))} in character '{self.name}' "
+                             f"(its bodies: {list(self.body_names)})")
+        return tuple(self.body_names.index(b) for b in bodies)
 
     def joint_index(self, joint: str) -> int:
         try:

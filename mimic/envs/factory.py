@@ -32,6 +32,16 @@ def skill_clips(character: Character, skill: Mapping[str, Any]) -> list[str]:
     return files
 
 
+def skill_fall_contact_body_ids(character: Character, skill: Mapping[str, Any]) -> tuple[int, ...]:
+    """Bodies whose ground contact ends an episode of this skill (early termination): the skill config's
+    ``fall_contact_bodies`` (body names of the character; ``[]`` = no contact termination) or, when it is absent
+    or null, the character's own ``fall_contact_bodies``."""
+    bodies = skill.get("fall_contact_bodies")
+    if bodies is None:
+        return character.fall_contact_body_ids
+    return character.body_ids(bodies, f"skill '{skill.get('name', '?')}': fall_contact_bodies")
+
+
 def build_library(character: Character, clip_files: list[str], device: str) -> MotionLibrary:
     layout = CLIP_LAYOUTS[character.clip_layout]
     clips = [load_clip(path, layout=layout) for path in clip_files]
@@ -45,7 +55,9 @@ def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: 
     clip start, episodes as long as the evaluation horizon, ET as configured (so a fall ends the episode)."""
     env_cfg = _plain(cfg["env"])
     character = load_character(_plain(cfg["character"]))
-    library = build_library(character, skill_clips(character, _plain(cfg["skill"])), env_cfg["device"])
+    skill = _plain(cfg["skill"])
+    library = build_library(character, skill_clips(character, skill), env_cfg["device"])
+    fall_contact_body_ids = skill_fall_contact_body_ids(character, skill)
     settings = EnvSettings(
         num_envs=int(num_envs if num_envs is not None else env_cfg["num_envs"]),
         device=env_cfg["device"],
@@ -65,4 +77,5 @@ def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: 
     task_cfg = _plain(cfg.get("task")) or {"name": "none"}
     task = make_task(task_cfg, character, settings)
     weights = (float(task_cfg.get("imitation_weight", 0.7)), float(task_cfg.get("task_weight", 0.3)))
-    return MimicEnv(character, library, _plain(cfg["reward"]), settings, task=task, task_weights=weights)
+    return MimicEnv(character, library, _plain(cfg["reward"]), settings, task=task, task_weights=weights,
+                    fall_contact_body_ids=fall_contact_body_ids)

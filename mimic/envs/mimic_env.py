@@ -3,7 +3,8 @@
 One policy step (30 Hz by default): action -> PD targets -> ``substeps`` physics steps -> observation, imitation
 (and task) reward, termination flags. Episodes start at a uniformly random time of a random clip with the
 reference pose and velocities (Reference State Initialization, ``rsi``) or at the clip start; they end on a fall
-(Early Termination, ``et``: a fall body touches the ground -> ``terminated``), at the time limit or at the end of a
+(Early Termination, ``et``: a fall body touches the ground -> ``terminated``; the skill's own fall bodies, else the
+character's, none meaning no contact termination), at the time limit or at the end of a
 non-looping clip (-> ``truncated``), or when the physics of that env blows up (-> ``terminated`` with
 ``sim_failure`` set; the env is reset on its own and counted in ``sim_failures``).
 """
@@ -69,7 +70,10 @@ class MimicEnv(EnvBase):
         settings: EnvSettings,
         task: Task | None = None,
         task_weights: tuple[float, float] = (0.7, 0.3),
+        fall_contact_body_ids: tuple[int, ...] | None = None,
     ):
+        """``fall_contact_body_ids``: bodies whose ground contact ends an episode under ET (a skill's own list,
+        see ``factory.skill_fall_contact_body_ids``); None = the character's ``fall_contact_body_ids``, () = none."""
         device = torch.device(settings.device)
         n = settings.num_envs
         super().__init__(device=device, batch_size=torch.Size([n]))
@@ -77,11 +81,13 @@ class MimicEnv(EnvBase):
             raise ValueError(f"the motion library lives on {library.device}, the env on {device}")
         self.character, self.library, self.settings, self.task = character, library, settings, task
         self.task_weights = task_weights
+        self.fall_contact_body_ids = tuple(character.fall_contact_body_ids if fall_contact_body_ids is None
+                                           else fall_contact_body_ids)
         self.sim = Simulator(
             str(character.mjcf_path), n, device=str(device), sim_dt=1.0 / (settings.policy_hz * settings.substeps),
             substeps=settings.substeps, kp=character.kp, kd=character.kd, torque_limit=character.torque_limit,
             layout=settings.layout, shard_size=settings.shard_size, threads=settings.sim_threads,
-            contact_bodies=list(character.fall_contact_body_ids), armature=character.armature,
+            contact_bodies=list(self.fall_contact_body_ids), armature=character.armature,
         )
         self.layout = JointLayout.from_types(character.joint_types, character.joint_names, device=device)
         self.action_map = ActionMap(self.layout, character.joint_limits, device=device)
@@ -243,8 +249,10 @@ class MimicEnv(EnvBase):
         reward, _ = self.imitation_reward(state, ref)
         if self.task is not None:
             reward = task_mix(reward, self.task.reward(state), *self.task_weights)
-        contacts = self.sim.ground_contacts()
-        fell = contacts.any(-1) if self.settings.et else torch.zeros_like(failed)
+        if self.settings.et and self.fall_contact_body_ids:
+            fell = self.sim.ground_contacts().any(-1)
+        else:
+            fell = torch.zeros_like(failed)  # ET off, or a skill without contact termination (e.g. the getups)
         clip_over = ~self.library.loop[self.clip_ids] & (self.motion_time >= self.library.durations[self.clip_ids] - 1e-9)
         truncated = (self.step_count >= self.max_steps) | clip_over
         terminated = fell | failed
