@@ -68,7 +68,7 @@ class PPOCfg:
     critic_coeff: float = 1.0
     loss_critic_type: str = "l2"
     normalize_advantage: bool = True
-    actor_lr: float = 1e-5  # start value when desired_kl adapts it
+    actor_lr: float = 1e-6  # start value when desired_kl adapts it
     actor_lr_min: float = 1e-7
     actor_lr_max: float = 1e-3
     critic_lr: float = 1e-3
@@ -76,12 +76,12 @@ class PPOCfg:
     num_epochs: int = 5
     num_minibatches: int = 4
     max_grad_norm: Optional[float] = 1.0  # clipped separately for actor and critic; null = no clipping
-    desired_kl: Optional[float] = 0.01  # adaptive actor learning rate (null = fixed actor_lr)
+    desired_kl: Optional[float] = 0.02  # adaptive actor learning rate (null = fixed actor_lr)
     actor_hidden: List[int] = field(default_factory=lambda: [1024, 512])
     critic_hidden: List[int] = field(default_factory=lambda: [1024, 512])
     action_std: float = 0.03
     learn_std: bool = False
-    actor_out_init: float = 0.01  # last actor layer ~ U(-x, x), so initial actions are near zero
+    actor_out_init: float = 0.0  # last actor layer ~ U(-x, x); 0: initial actions exactly zero
     obs_norm_clip: float = 5.0
     obs_norm_min_std: float = 1e-2
     obs_norm_freeze_samples: Optional[int] = None

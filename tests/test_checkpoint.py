@@ -127,7 +127,7 @@ def test_resume_reproduces_uninterrupted_run_exactly(tmp_path):
     cfg.resume = str(tmp_path / "b" / "run")
     cfg.run_dir = None  # continue in the resumed run's directory
     resumed = Trainer(cfg, make_toy_env, progress=False)
-    assert resumed.iteration == 2 and resumed.samples == 2 * 8 * 16
+    assert resumed.iteration == 2 and resumed.samples == (2 + 1) * 8 * 16  # + the normaliser's warm-up batch
     resumed.run()
     resumed_weights = resumed.actor.state_dict()
     resumed.close()

@@ -265,7 +265,8 @@ def test_only_rank_zero_writes_the_run_dir(ranks):
     rows = read_metrics(run / "metrics.csv")
     per_iteration = WORLD * 8 * 16
     assert [r["iteration"] for r in rows] == list(range(1, TRAIN_ITERATIONS + 1))
-    assert [r["samples"] for r in rows] == [per_iteration * i for i in range(1, TRAIN_ITERATIONS + 1)]
+    # + the batch that filled the empty normaliser before iteration 1
+    assert [r["samples"] for r in rows] == [per_iteration * (i + 1) for i in range(1, TRAIN_ITERATIONS + 1)]
     assert 0.0 <= rows[1]["eval_nr"] <= 1.0  # rank 0 evaluated
 
 
@@ -281,5 +282,6 @@ def test_resume_with_one_process_from_a_two_rank_checkpoint(ranks):
     result = trainer.run()
     trainer.close()
     assert result["iteration"] == TRAIN_ITERATIONS + 2
-    assert result["samples"] == WORLD * 8 * 16 * TRAIN_ITERATIONS + 2 * 8 * 16  # one process: 128 per iteration
+    # warm-up batch and iterations of two ranks, then two of one process (128 samples each)
+    assert result["samples"] == WORLD * 8 * 16 * (TRAIN_ITERATIONS + 1) + 2 * 8 * 16
     assert [r["iteration"] for r in read_metrics(run / "metrics.csv")] == list(range(1, TRAIN_ITERATIONS + 3))

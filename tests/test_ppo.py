@@ -93,8 +93,10 @@ def test_networks_share_normalizer_and_start_near_zero():
 
 def test_bf16_hidden_layers_keep_names_float32_outputs_and_gradients():
     torch.manual_seed(0)
-    plain, plain_critic, _ = build_actor_critic(8, 3, small_cfg().algo)
-    mixed, mixed_critic, _ = build_actor_critic(8, 3, small_cfg(hidden_precision="bfloat16").algo)
+    # A non-zero last layer, so that the two precisions' outputs can differ at all.
+    plain, plain_critic, _ = build_actor_critic(8, 3, small_cfg(actor_out_init=0.1).algo)
+    mixed, mixed_critic, _ = build_actor_critic(8, 3, small_cfg(hidden_precision="bfloat16",
+                                                                actor_out_init=0.1).algo)
     assert any(isinstance(m, MixedPrecisionMLP) for m in mixed.modules())
     assert not any(isinstance(m, MixedPrecisionMLP) for m in plain.modules())
     # Same parameter names: a float32 checkpoint loads into the mixed-precision networks and back.
@@ -309,7 +311,8 @@ def test_trainer_writes_csv_tensorboard_and_checkpoints(tmp_path):
     result = trainer.run()
     trainer.close()
     run = tmp_path / "run"
-    assert result["stop_reason"] == "max_iterations" and result["samples"] == 3 * 8 * 16
+    # Three iterations and the batch that filled the empty observation normaliser first.
+    assert result["stop_reason"] == "max_iterations" and result["samples"] == 4 * 8 * 16
     rows = read_metrics(run / "metrics.csv")
     assert [r["iteration"] for r in rows] == [1, 2, 3]
     assert math.isnan(rows[0]["eval_nr"]) and 0.0 <= rows[1]["eval_nr"] <= 1.0

@@ -12,7 +12,9 @@ normalize_advantage: true  # per minibatch
 # are scale-free, and with the paper's small fixed std (0.05) the policy is very sensitive: on the humanoid walk
 # one Adam step of 1e-5 moved the policy by KL ~0.025 and one of 1e-4 by KL ~1.3 (measured). So the actor lr is
 # adapted to a KL target (desired_kl, rsl_rl's rule) within [actor_lr_min, actor_lr_max]; actor_lr is its start.
-actor_lr: 1.0e-5
+# Start low: Adam's first steps move every weight by the full lr whatever the gradient, and at 1e-5 the first
+# update of humanoid walk overshot to KL 0.32 (16x the target); from 1e-6 the rule reaches ~2e-5 within iteration 1.
+actor_lr: 1.0e-6
 actor_lr_min: 1.0e-7
 actor_lr_max: 1.0e-3
 critic_lr: 1.0e-3
@@ -20,11 +22,11 @@ adam_eps: 1.0e-5
 num_epochs: 3  # passes over each batch; 3 keeps the CPU update at ~1/3 of an iteration
 num_minibatches: 4  # minibatch = num_envs * steps_per_env / num_minibatches
 max_grad_norm: 1.0  # separately for actor and critic
-# desired_kl 0.3, not rsl_rl's 0.01: a KL is measured in units of the std, and with std 0.01 a KL of 0.03 over the
-# humanoid's 36 action dimensions lets the mean move only ~4% of a std per minibatch. Humanoid walk, CPU, per sample
-# (benchmarks/CPU.md), training episode length after 154k samples at 0.03 / 0.1 / 0.3 / 1.0: 46.6 / 50.1 / 53.6 / 56.9;
-# after 307k: 51.5 at 0.03, 64.2 at 0.3. A fixed actor lr of 1e-4 broke the policy at once (reward 0.44 -> 0.12).
-desired_kl: 0.3  # per minibatch: actor lr /1.5 when KL > 2x this, x1.5 when KL < 1/2 of it; null = fixed actor_lr
+# KL of the Gaussian policy per minibatch against the policy that collected the batch. PPO's clip (0.2) acts on the
+# ratio, whose log has a spread of ~sqrt(2 KL) whatever the std: KL 0.02 gives a clip fraction of 0.2-0.3, PPO's
+# usual range; session 4's 0.3 gave 0.5-0.8 (most samples then carry no gradient). Humanoid walk, CPU defaults,
+# iterations 1-6: KL 0.022-0.031, clip fraction 0.23-0.30 (benchmarks/CPU.md).
+desired_kl: 0.02  # per minibatch: actor lr /1.5 when KL > 2x this, x1.5 when KL < 1/2 of it; null = fixed actor_lr
 actor_hidden: [1024, 512]  # paper
 critic_hidden: [1024, 512]  # paper
 # std of the Gaussian policy in normalised action units ([-1, 1] spans 4x each joint's range, so 0.01 is ~0.05 rad
@@ -34,7 +36,9 @@ critic_hidden: [1024, 512]  # paper
 # (0.05 and 0.1 were worse). Paper: 0.05.
 action_std: 0.01
 learn_std: false  # paper: fixed std
-actor_out_init: 0.01  # last actor layer weights ~ U(-0.01, 0.01): initial actions near 0
+# Last actor layer weights ~ U(-x, x). 0: the untrained residual policy plays exactly the reference action. Even
+# 0.01 gave offsets of many stds once the observations were normalised: the first batch's reward fell 0.50 -> 0.23.
+actor_out_init: 0.0
 obs_norm_clip: 5.0  # clamp normalised observations at +-5 std
 obs_norm_min_std: 0.01
 obs_norm_freeze_samples: null  # stop updating the normaliser after this many samples (null: never)

@@ -45,7 +45,7 @@ from mimic.algos.distributed import SingleProcess, agreed_choice, update_normali
 from mimic.algos.evaluate import evaluate
 from mimic.algos.logger import RunLogger
 from mimic.algos.networks import OBS_KEY, build_actor_critic, hidden_layers_in_bf16
-from mimic.algos.ppo import PPOUpdater, compute_advantages, make_loss, make_optimizer, refresh_log_prob
+from mimic.algos.ppo import PPOUpdater, compute_advantages, make_loss, make_optimizer
 from mimic.config import HiddenPrecision
 
 EnvFn = Callable[..., EnvBase]  # env_fn(num_envs=..., eval_mode=..., seed=...) -> EnvBase
@@ -255,15 +255,33 @@ class Trainer:
             "terminated_fraction": float(terminated.sum()) / finished if finished else math.nan,
         }
 
+    def warm_up_normalizer(self) -> int:
+        """Fill the empty observation normaliser from one batch of the initial policy, without learning from it.
+
+        Why: the policy's std is small (0.01 of the action range), so any change of the normaliser between
+        collecting a batch and updating on it moves the policy mean by a sizeable fraction of a std, and the
+        batch's actions become far off-policy. The first statistics (identity -> the data's) are the largest such
+        change: with it in iteration 1 the first update had KL ~12 and clip fraction 0.88, and the reward halved.
+        Returns the samples spent (counted in ``samples`` and the wall time)."""
+        t0 = time.perf_counter()
+        data = next(self._batches)
+        self._episode_stats(data)  # keeps the per-env episode counters right
+        update_normalizer(self.normalizer, data[OBS_KEY], self.ctx)
+        frames = data.numel() * self.ctx.world_size
+        self.samples += frames
+        self.wall_time += time.perf_counter() - t0
+        return frames
+
     def train_iteration(self) -> dict[str, float]:
         t0 = time.perf_counter()
         data = next(self._batches)
         t1 = time.perf_counter()
         episodes = self._episode_stats(data)
-        update_normalizer(self.normalizer, data[OBS_KEY], self.ctx)
-        refresh_log_prob(self.actor, self.loss, data)
+        # The update runs under the normaliser that collected the batch, so the batch is exactly on-policy (the
+        # log-probabilities the collector stored are pi_old's); the batch's statistics enter only afterwards.
         compute_advantages(self.loss, data)
         losses = self.updater.update(data)
+        update_normalizer(self.normalizer, data[OBS_KEY], self.ctx)
         t2 = time.perf_counter()
         frames = data.numel() * self.ctx.world_size
         self.iteration += 1
@@ -331,6 +349,8 @@ class Trainer:
         last_nr = math.nan
         reason = self._should_stop()
         try:
+            if reason is None and float(self.normalizer.count) == 0:
+                self.warm_up_normalizer()
             while reason is None:
                 metrics = self.train_iteration()
                 if t.eval_every and self.iteration % t.eval_every == 0 and self.ctx.is_main:
