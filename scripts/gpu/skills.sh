@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# GPU: issue 14's Table 2 runs, all at once on the one GPU, each in its own process under one bench_skills.py
+# supervisor started in its own session (setsid) so it outlives the call that started it; later calls only watch.
+# A run whose directory holds checkpoints resumes. The old code's walk (carried as .old/, a `git archive` of the
+# commit before the trust-region fix) trains beside them for the before/after curve.
+# usage: skills.sh SECONDS   (training seconds per run; env: ROOT, default /tmp/skills)
+S=$1; ROOT=${ROOT:-/tmp/skills}
+mkdir -p $ROOT
+common="train.eval_every=25 train.log_every=25"
+big=4096; small=2048
+OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
+  --run "walk $S env.num_envs=$big" --run "run $S env.num_envs=$big" --run "spinkick $S env.num_envs=$big" \
+  --run "backflip $S env.num_envs=$big" --run "backflip_no_rsi $S skill=backflip env.rsi=false env.num_envs=$big" \
+  --run "cartwheel $S env.num_envs=$big" --run "crawl $S env.num_envs=$big" \
+  --run "getup_faceup $S env.num_envs=$big" --run "getup_facedown $S env.num_envs=$small" \
+  --run "jump $S env.num_envs=$small" --run "kick $S env.num_envs=$small" --run "punch $S env.num_envs=$small" \
+  --run "roll $S env.num_envs=$small" --run "spin $S env.num_envs=$small" --run "dance_a $S env.num_envs=$small" \
+  --run "dance_b $S env.num_envs=$small" -- $common > $ROOT/supervisor.log 2>&1 < /dev/null &
+if [ -d .old ]; then
+  extra=""; [ -d $ROOT/walk_before/checkpoints ] && extra="resume=$ROOT/walk_before"
+  (cd .old && OMP_NUM_THREADS=1 PYTHONUNBUFFERED=1 setsid nohup python scripts/train.py skill=walk \
+     run_dir=$ROOT/walk_before hydra.run.dir=$ROOT/walk_before/hydra train.max_wall_seconds=$S env.device=cuda \
+     env.num_envs=$big train.checkpoint_every=25 $common $extra >> $ROOT/walk_before.log 2>&1 < /dev/null &)
+fi
+echo "skills started at $(date +%s)" > $ROOT/started
