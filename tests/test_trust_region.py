@@ -1,0 +1,35 @@
+"""PPO stays in its trust region on the humanoid walk at the default settings (issue 14, part 3).
+
+Before the fix the first update of a fresh run had KL 11.8-21.3 and clip fraction 0.88 and the next batch's reward
+was half the first's (0.51 -> 0.23): the observation normaliser's first statistics changed the policy between
+collecting a batch and updating on it, and the last actor layer's initial weights gave offsets of many stds once
+the inputs were normalised. The bounds below sit far from both regimes (fixed: KL 0.022-0.031, clip fraction
+0.23-0.30, reward 0.50 -> 0.55 on this box), so no CPU's rounding decides them.
+"""
+
+from __future__ import annotations
+
+import functools
+
+from mimic.algos.trainer import Trainer
+from mimic.envs.factory import make_env
+from tests.env_config import compose_config
+
+
+def test_first_updates_of_humanoid_walk_stay_near_the_kl_target(tmp_path):
+    cfg = compose_config("env.num_envs=64", "env.shard_size=32", "train.steps_per_env=16", "train.max_iterations=3",
+                         "train.eval_every=0", "train.checkpoint_every=0", "train.log_every=0",
+                         f"run_dir={tmp_path / 'run'}")
+    trainer = Trainer(cfg, functools.partial(make_env, cfg), progress=False)
+    try:
+        trainer.warm_up_normalizer()
+        first, second, third = (trainer.train_iteration() for _ in range(3))
+    finally:
+        trainer.close()
+    target = float(cfg.algo.desired_kl)
+    assert first["kl"] <= 2.0 * target, first
+    # The batch after the first update was collected by the updated policy: it must not have fallen apart.
+    assert second["reward_mean"] >= 0.8 * first["reward_mean"], (first["reward_mean"], second["reward_mean"])
+    for metrics in (first, second, third):
+        assert 0.02 <= metrics["clip_fraction"] <= 0.4, metrics["clip_fraction"]
+        assert metrics["kl"] <= 3.0 * target, metrics["kl"]
