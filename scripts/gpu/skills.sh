@@ -7,7 +7,7 @@
 S=$1; ROOT=${ROOT:-/tmp/skills}
 mkdir -p $ROOT
 common="train.eval_every=25 train.log_every=25"
-big=4096; small=2048
+big=4096; small=1024
 OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
   --run "walk $S env.num_envs=$big" --run "run $S env.num_envs=$big" --run "spinkick $S env.num_envs=$big" \
   --run "backflip $S env.num_envs=$big" --run "backflip_no_rsi $S skill=backflip env.rsi=false env.num_envs=$big" \
