@@ -103,6 +103,9 @@ class MimicEnv(EnvBase):
         self.start_time = torch.zeros(n, dtype=torch.float64, device=device)
         self.step_count = torch.zeros(n, dtype=torch.long, device=device)
         self.sim_failures = 0  # total envs reset because their physics blew up
+        # The reference one policy step ahead. One sample serves three uses: the observation's reference action,
+        # the next step's residual target, and, once that step is taken, the reward's reference.
+        self._ref_ahead: CharacterState | None = None
         self.rng = torch.Generator(device=device)
         self.rng.manual_seed(settings.seed)
 
@@ -147,6 +150,13 @@ class MimicEnv(EnvBase):
         """The reference motion at every env's current time."""
         return self.library.sample(self.clip_ids, self.motion_time)
 
+    def _reference_ahead(self) -> CharacterState:
+        """The reference one policy step after every env's current time (sampled once per step, then cached)."""
+        if self._ref_ahead is None:
+            times = self.start_time + (self.step_count + 1).double() * self.policy_dt
+            self._ref_ahead = self.library.sample(self.clip_ids, times)
+        return self._ref_ahead
+
     # ------------------------------------------------------------------ resume protocol (mimic.algos.trainer)
     def get_resume_state(self) -> dict[str, torch.Tensor]:
         """What a checkpoint needs to continue these episodes: the clock of every env, its clip, the physics
@@ -180,6 +190,7 @@ class MimicEnv(EnvBase):
         elif self.task is not None:
             warnings.warn("the checkpoint holds no task goals (written before they were saved): the envs keep the "
                           "goals they have now")
+        self._ref_ahead = None
         self.clip_ids.copy_(state["clip_ids"])
         self.start_time.copy_(state["start_time"])
         self.step_count.copy_(state["step_count"])
@@ -217,6 +228,7 @@ class MimicEnv(EnvBase):
         k = env_ids.numel()
         if k == 0:
             return
+        self._ref_ahead = None
         lib = self.library
         clips = torch.randint(0, lib.num_clips, (k,), generator=self.rng, device=self.device)
         if self.settings.rsi:
@@ -235,15 +247,16 @@ class MimicEnv(EnvBase):
 
     def _step(self, tensordict: TensorDict) -> TensorDict:
         action = tensordict["action"]
+        # The reference pose at the end of this step: the one the observation's reference action showed.
+        ref = self._reference_ahead()
         if self.settings.residual_action:
-            # The reference pose at the end of this step: the one the observation's reference action showed.
-            action = action + self.reference_action(self.motion_time + self.policy_dt)
+            action = action + self.action_map.targets_to_action(ref.joint_q[:, 7:])
         action = action.clamp(-1.0, 1.0)
         self.sim.set_targets(self.action_map.action_to_targets(action))
         self.sim.step()
         self.step_count += 1
+        self._ref_ahead = None
         state = self.sim.get_state()
-        ref = self.reference_state()
 
         failed = ~state.is_finite() | (state.body_lin_vel.norm(dim=-1).amax(-1) > self.settings.max_body_speed)
         reward, _ = self.imitation_reward(state, ref)
@@ -293,7 +306,7 @@ class MimicEnv(EnvBase):
         # [paper state | reference action | task goal]: the goal stays last, where task-specific encoders find it.
         parts = [mimic_observation(state, phase)]
         if self.settings.reference_action_obs:
-            parts.append(self.reference_action(self.motion_time + self.policy_dt))
+            parts.append(self.action_map.targets_to_action(self._reference_ahead().joint_q[:, 7:]))
         if self.task is not None:
             parts.append(self.task.observe(state))
         return torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]
