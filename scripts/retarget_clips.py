@@ -92,6 +92,9 @@ def summary(result: RetargetResult, target: Character) -> str:
         f"{sole.min():+.4f} m; contacting soles {at_contact.min():+.4f} .. {at_contact.max():+.4f} m"
         if at_contact.numel() else f"  lowest sole {sole.min():+.4f} m, no contacts",
     ]
+    if result.sole_height_between.numel():
+        lines.append(f"  lowest sole between frames (as the library interpolates them) "
+                     f"{result.sole_height_between.min():+.4f} m")
     sk_q = result.joint_q
     for j, kind in enumerate(target.joint_types):
         s = target.joint_coord_starts[j]

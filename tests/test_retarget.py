@@ -229,6 +229,28 @@ def test_floor_offset_pins_contacts_and_never_sinks():
     assert float(shift2[:10].sub(0.05).abs().max()) < 0.005
 
 
+def test_floor_offset_lifts_a_dip_between_frames():
+    times = torch.arange(20, dtype=torch.float64) / 30.0
+    height = torch.zeros(20, 1, dtype=torch.float64)  # both feet on the floor at every frame...
+    contacts = torch.ones_like(height, dtype=torch.bool)
+    alphas = torch.arange(1, 8, dtype=torch.float64) / 8
+    between = torch.zeros(19, 7, dtype=torch.float64)
+    between[9] = -0.04 * torch.sin(math.pi * alphas)  # ...but interval 9 swings 4 cm below them mid-way
+    between[14, 0] = -0.02  # and interval 14 dips 2 cm just after frame 14
+    without = floor_offset(height, contacts, times, loop=False, smooth_frames=1.5)
+    assert without.abs().max() < 1e-12  # the frames alone ask for no shift
+    shift = floor_offset(height, contacts, times, loop=False, smooth_frames=1.5, between=between, alphas=alphas)
+    lerp = (1 - alphas) * shift[:-1, None] + alphas * shift[1:, None]
+    assert float((between + lerp).min()) >= -1e-12  # the interpolated motion clears the floor everywhere
+    # Both ends of the swing rise (their mean is the lerp mid-way), by about the dip rather than far more...
+    assert float(shift[9:11].mean()) >= 0.04 - 1e-9 and float(shift[9:11].max()) < 0.045
+    assert float(shift[14]) > float(shift[15])  # ...a dip next to a frame lifts mostly that frame...
+    assert float(shift.diff().abs().max()) < 0.02  # ...gradually...
+    assert float(shift[:3].abs().max()) < 0.001  # ...and far from the dips little moves.
+    with pytest.raises(RetargetError, match="both"):
+        floor_offset(height, contacts, times, loop=False, smooth_frames=1.5, between=between)
+
+
 def test_format_clip_round_trips_through_the_loader():
     clip = load_clip("walk")
     back = parse_clip(format_clip(clip, HUMANOID3D_LAYOUT), HUMANOID3D_LAYOUT)

@@ -14,7 +14,9 @@ Pipeline (:func:`retarget_clip`), all on joint coordinates in :mod:`mimic.motion
 4. detect foot contacts in the source clip (lowest sole point near the floor and nearly still),
    then shift the target root vertically: at contact frames so the lowest contacting sole is at z = 0, in between
    interpolated over time, smoothed with a Gaussian, and finally lifted (smoothly) wherever a sole would still be
-   below the floor.
+   below the floor, at a frame or between two: the soles are also checked on a sub-frame grid of the motion as
+   the motion library plays it (slerped rotations, lerped root; a fast backflip's interpolated foot swings up to
+   15 mm lower than at either frame), and the per-frame lift is chosen so that its interpolation clears them.
 
 Looping clips are treated as periodic (their last frame is the first frame of the next cycle) so the correction
 keeps the loop closed. :func:`format_clip` writes a :class:`MotionClip` back to DeepMimic's JSON, inverting the
@@ -34,7 +36,7 @@ import torch
 
 from mimic.motion import rotations as rot
 from mimic.motion.clip import BALL, HINGE, ClipLayout, MotionClip
-from mimic.motion.library import _frames_joint_q
+from mimic.motion.library import _frames_joint_q, _InterpolatedPose
 from mimic.motion.skeleton import Skeleton
 
 __all__ = [
@@ -55,6 +57,7 @@ __all__ = [
     "gaussian_smooth",
     "interpolate_gaps",
     "floor_offset",
+    "interval_sole_heights",
     "clip_from_joint_q",
     "retarget_clip",
     "format_clip",
@@ -77,6 +80,8 @@ class RetargetSettings:
         contact_speed: ...and that point moves slower than this [m/s] (horizontal speed).
         smooth_time: standard deviation of the Gaussian that smooths the root height correction [s].
         ball_max_angle: optional cap [rad] on the rotation angle of named ball joints of the target.
+        floor_substeps: each frame interval is checked for soles below the floor at this many equal steps (its
+            interior points; 32 on the 16 frames/s backflip is one check per 2 ms).
     """
 
     feet: tuple[str, ...]
@@ -85,6 +90,7 @@ class RetargetSettings:
     contact_speed: float = 1.0
     smooth_time: float = 0.05
     ball_max_angle: Mapping[str, float] = field(default_factory=dict)
+    floor_substeps: int = 32
 
     def __post_init__(self):
         object.__setattr__(self, "feet", tuple(self.feet))
@@ -95,6 +101,8 @@ class RetargetSettings:
         for key in ("contact_height", "contact_speed", "smooth_time"):
             if not float(getattr(self, key)) > 0.0:
                 raise RetargetError(f"RetargetSettings.{key} must be > 0, got {getattr(self, key)}")
+        if int(self.floor_substeps) < 1:
+            raise RetargetError(f"RetargetSettings.floor_substeps must be >= 1, got {self.floor_substeps}")
 
 
 @dataclass(frozen=True)
@@ -114,6 +122,8 @@ class RetargetResult:
     joint_q: torch.Tensor  # [F, C] the target's joint coordinates per frame (float64)
     contacts: torch.Tensor  # [F, K] bool, source feet in contact
     sole_height: torch.Tensor  # [F, K] lowest sole point of each target foot after the correction [m]
+    sole_height_between: torch.Tensor  # [F-1, S-1] lowest sole point of either foot inside each frame interval,
+    #                                    at fractions 1/S .. (S-1)/S (S = floor_substeps), after the correction [m]
     height_offset: torch.Tensor  # [F] root height correction that was added [m]
     leg_ratio: float
 
@@ -326,17 +336,67 @@ def interpolate_gaps(values: torch.Tensor, known: torch.Tensor, times: torch.Ten
     return torch.where(known, values, out)
 
 
+def _interval_weights(alphas: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    return 1.0 - alphas, alphas
+
+
+def _lerp_frames(x: torch.Tensor, alphas: torch.Tensor) -> torch.Tensor:
+    """[F-1, S] a per-frame signal x [F] linearly interpolated at fractions ``alphas`` [S] of each frame interval
+    (what a per-frame root height shift becomes between frames, where the library lerps the root)."""
+    w0, w1 = _interval_weights(alphas)
+    return w0 * x[:-1, None] + w1 * x[1:, None]
+
+
+def _raise_to_floor(lift: torch.Tensor, need: torch.Tensor, need_between: torch.Tensor | None,
+                    alphas: torch.Tensor | None, iterations: int = 50) -> torch.Tensor:
+    """The per-frame ``lift`` [F] raised (never lowered) until it reaches ``need`` [F] at every frame and its
+    linear interpolation reaches ``need_between`` [F-1, S] at fractions ``alphas`` [S] of every frame interval.
+
+    At frames that is a maximum, as before; inside an interval the shortfall is made good where it is largest,
+    each time with the least raise of the interval's two end frames (in proportion to their interpolation
+    weights, so a shortfall next to a frame raises mostly that frame), and any shortfall those rounds leave is
+    finally closed by raising both end frames alike, which guarantees the constraint."""
+    lift = torch.maximum(lift, need)
+    if need_between is None or need_between.numel() == 0:
+        return lift
+    w0, w1 = _interval_weights(alphas.to(lift))
+    norm = w0 * w0 + w1 * w1
+
+    def shortfall():
+        short, at = (need_between - _lerp_frames(lift, alphas.to(lift))).max(dim=1)
+        return short.clamp(min=0.0), at
+
+    def frame_raise(r0, r1):
+        r = torch.zeros_like(lift)
+        r[:-1] = r0
+        r[1:] = torch.maximum(r[1:], r1)
+        return r
+
+    for _ in range(iterations):
+        short, at = shortfall()
+        if not bool((short > 0.0).any()):
+            return lift
+        lift = lift + frame_raise(short * w0[at] / norm[at], short * w1[at] / norm[at])
+    short, _ = shortfall()
+    return lift + frame_raise(short, short)
+
+
 def floor_offset(sole_height: torch.Tensor, contacts: torch.Tensor, frame_times: torch.Tensor, loop: bool,
-                 smooth_frames: float, lift_passes: int = 4) -> torch.Tensor:
+                 smooth_frames: float, lift_passes: int = 4, between: torch.Tensor | None = None,
+                 alphas: torch.Tensor | None = None) -> torch.Tensor:
     """[F] vertical root shift that puts the lowest contacting sole at z = 0 at contact frames, varies smoothly in
     between, and never leaves any sole below z = 0. ``sole_height`` [F, K]: lowest sole point of each foot before
-    the shift; ``contacts`` [F, K] bool.
+    the shift; ``contacts`` [F, K] bool. Optionally ``between`` [F-1, S]: the lowest sole point of either foot,
+    before the shift, at fractions ``alphas`` [S] (in (0, 1)) of each frame interval of the interpolated motion;
+    the shift is linearly interpolated there (the library lerps the root), and that too stays off the floor.
 
     The shift is the contact targets interpolated over time and smoothed; where that would leave a sole below the
     floor the missing lift is itself smoothed and re-imposed a few times, so it rises and falls gradually, and
-    the last pass takes the exact maximum, which guarantees the floor. For a loop the smoothed shift is periodic;
-    only that exact floor constraint may differ between frame 0 and the seam frame, as much as the source's own
-    poses differ there (mocap loops do not close exactly)."""
+    the last pass imposes it exactly (see :func:`_raise_to_floor`), which guarantees the floor. For a loop the
+    smoothed shift is periodic; only that exact floor constraint may differ between frame 0 and the seam frame, as
+    much as the source's own poses differ there (mocap loops do not close exactly)."""
+    if (between is None) != (alphas is None):
+        raise RetargetError("floor_offset: pass both `between` and `alphas`, or neither")
     big = torch.finfo(sole_height.dtype).max
     need = -sole_height.min(dim=1).values  # shift that puts the lowest sole of either foot at 0
     any_contact = contacts.any(dim=1)
@@ -352,10 +412,32 @@ def floor_offset(sole_height: torch.Tensor, contacts: torch.Tensor, frame_times:
     else:
         target = need
     shift = gaussian_smooth(target, smooth_frames, loop)
-    lift = (need - shift).clamp(min=0.0)
+    need_between = None if between is None else -between - _lerp_frames(shift, alphas.to(shift))
+    lift = _raise_to_floor(torch.zeros_like(shift), need - shift, need_between, alphas)
     for _ in range(lift_passes):
-        lift = torch.maximum(gaussian_smooth(lift, smooth_frames, loop), need - shift)
+        lift = _raise_to_floor(gaussian_smooth(lift, smooth_frames, loop), need - shift, need_between, alphas)
     return shift + lift
+
+
+def interval_sole_heights(joint_q: torch.Tensor, frame_times: torch.Tensor, kin: RetargetKinematics,
+                          alphas: torch.Tensor) -> torch.Tensor:
+    """[F-1, S, K] lowest sole point of each foot at fractions ``alphas`` [S] of every frame interval of the
+    motion through the frames ``joint_q`` [F, C], interpolated as :class:`mimic.motion.library.MotionLibrary`
+    plays it (slerp of the root and ball rotations, lerp of the root position and hinge angles) and put through
+    FK exactly."""
+    q = joint_q.double()
+    f = q.shape[0]
+    if f < 2 or alphas.numel() == 0:
+        return torch.zeros(max(f - 1, 0), alphas.numel(), len(kin.foot_ids), dtype=q.dtype)
+    t = torch.as_tensor(frame_times, dtype=q.dtype)
+    nxt = torch.cat([torch.arange(1, f), torch.tensor([f - 1])])
+    dt = torch.cat([t[1:] - t[:-1], t.new_ones(1)])
+    pose = _InterpolatedPose(kin.skeleton, q, nxt, dt)
+    a = alphas.to(q)
+    interval = torch.arange(f - 1).repeat_interleave(a.numel())
+    out = pose(interval, a.repeat(f - 1))
+    height, _ = lowest_sole(sole_positions(out["body_pos"], out["body_rot"], kin.foot_ids, kin.sole_points))
+    return height.view(f - 1, a.numel(), -1)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -434,12 +516,18 @@ def retarget_clip(clip: MotionClip, source: RetargetKinematics, target: Retarget
                                settings.contact_height, settings.contact_speed, periodic=clip.loop)
     dst_pos, dst_rot = sk.forward_kinematics(dst_q)
     height, _ = lowest_sole(sole_positions(dst_pos, dst_rot, target.foot_ids, target.sole_points))
-    offset = floor_offset(height, contacts, times, clip.loop, settings.smooth_time * clip.fps)
+    # ...and between frames, as the library interpolates them: a fast swing dips below both of its frames.
+    n_sub = int(settings.floor_substeps)
+    alphas = torch.arange(1, n_sub, dtype=torch.float64) / n_sub
+    between = interval_sole_heights(dst_q, times, target, alphas).min(dim=-1).values
+    offset = floor_offset(height, contacts, times, clip.loop, settings.smooth_time * clip.fps,
+                          between=between, alphas=alphas)
     dst_q[:, 2] += offset
 
     out = clip_from_joint_q(dst_q, sk, layout, target_map, clip.frame_times, clip.loop, name or clip.name)
     return RetargetResult(clip=out, joint_q=dst_q, contacts=contacts, sole_height=height + offset[:, None],
-                          height_offset=offset, leg_ratio=ratio)
+                          sole_height_between=between + _lerp_frames(offset, alphas), height_offset=offset,
+                          leg_ratio=ratio)
 
 
 # (x, y, z) z-up -> y-up: the inverse of the loader's +90 deg about x.
