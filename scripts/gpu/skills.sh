@@ -9,7 +9,7 @@ mkdir -p $ROOT
 common="train.eval_every=25 train.log_every=25"
 big=4096; small=1024
 OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
-  --run "walk $S env.num_envs=$big" --run "run $S env.num_envs=$big" --run "spinkick $S env.num_envs=$big" \
+  --run "walk $S env.num_envs=$big" --run "walk_kl01 $S skill=walk algo.desired_kl=0.1 env.num_envs=$big" --run "run $S env.num_envs=$big" --run "spinkick $S env.num_envs=$big" \
   --run "backflip $S env.num_envs=$big" --run "backflip_no_rsi $S skill=backflip env.rsi=false env.num_envs=$big" \
   --run "cartwheel $S env.num_envs=$big" --run "crawl $S env.num_envs=$big" \
   --run "getup_faceup $S env.num_envs=$big" --run "getup_facedown $S env.num_envs=$small" \
