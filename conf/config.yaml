@@ -9,6 +9,7 @@ defaults:
   - reward: paper
   - task: none  # after reward: a task may set reward options (conf/task/heading.yaml)
   - algo: ppo
+  - override hydra/job_logging: disabled  # scripts/train.py writes the run's train.log itself (mimic/cli.py)
 
 seed: 0
 resume: null  # a run directory or a checkpoint file to continue from
@@ -37,15 +38,22 @@ env:
 
 train:
   steps_per_env: 16  # T; one iteration = num_envs * T samples (2048 on the CPU default)
+  # Budgets are totals over the whole run, across resumes (a resume with max_iterations=100 stops at iteration 100).
   max_iterations: null
   max_samples: null
   max_wall_seconds: null
   eval_every: 10
   eval_episodes: 8
-  checkpoint_every: 50
-  keep_checkpoints: 3
+  checkpoint_every: 50  # iterations
+  checkpoint_every_s: 60  # and seconds of wall-clock: a crash loses at most about this much training
+  keep_checkpoints: 3  # ~19 MB each at the default network sizes (weights and Adam's two moments)
   log_every: 10
 
 hydra:
   job:
     chdir: false  # stay in the launch directory; the run directory comes from HydraConfig
+  run:
+    # run_dir if set, else the resumed run's directory, else outputs/<date>/<time> (mimic/config.py)
+    dir: ${mimic_run_dir:${run_dir},${resume},'outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}'}
+  # .hydra/ records how a run was started: not rewritten by a resume or by a start refused on a run's directory
+  output_subdir: ${mimic_hydra_subdir:${run_dir},${resume}}

@@ -84,6 +84,18 @@ def train_command(spec: RunSpec, root: Path, args, common: list[str]) -> list[st
     return cmd + common + [o for o in spec.overrides if not o.startswith("skill=")]
 
 
+def trained_seconds(run_dir: Path) -> float:
+    """Training seconds in the run's newest valid checkpoint (0 without one)."""
+    if not list_checkpoints(run_dir):
+        return 0.0
+    from mimic.algos.checkpoint import load_latest
+
+    try:
+        return float(load_latest(run_dir, map_location="cpu")[1].get("wall_time", 0.0))
+    except CheckpointError:
+        return 0.0
+
+
 def last_row(run_dir: Path) -> dict:
     path = run_dir / METRICS_FILE
     if not path.exists():
@@ -110,6 +122,10 @@ def cmd_train(args, common: list[str]) -> int:
     while pending or running:
         while pending and len(running) < (args.parallel or len(specs)):
             spec = pending.pop(0)
+            if trained_seconds(root / spec.name) >= spec.seconds:  # train.py refuses a budget already reached
+                print(f"{spec.name}: already trained for its {spec.seconds:g} s", flush=True)
+                codes[spec.name] = 0
+                continue
             cmd = train_command(spec, root, args, common)
             log = open(root / f"{spec.name}.log", "a")
             log.write(f"\n# {time.strftime('%Y-%m-%d %H:%M:%S')} {shlex.join(cmd)}\n")
@@ -244,16 +260,16 @@ def cmd_report(args) -> int:
 
 
 def slim_checkpoint(path: Path) -> bytes:
-    """The checkpoint with what replay needs (actor, config, counters), float weights as float16."""
+    """The checkpoint with what replay needs (actor, config, counters), float weights as float16 (checksummed)."""
     import torch
 
-    state = torch.load(path, map_location="cpu", weights_only=True)
+    from mimic.algos.checkpoint import checkpoint_bytes, load_checkpoint
+
+    state = load_checkpoint(path, map_location="cpu")
     actor = {k: (v.half() if v.dtype == torch.float32 and v.dim() >= 2 else v) for k, v in state["actor"].items()}
     slim = {k: state[k] for k in ("format_version", "iteration", "samples", "rng", "config") if k in state}
     slim.update(actor=actor, critic={}, optimizer={})
-    buf = io.BytesIO()
-    torch.save(slim, buf)
-    return buf.getvalue()
+    return checkpoint_bytes(slim)
 
 
 def cmd_pack(args) -> int:

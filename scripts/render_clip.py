@@ -4,19 +4,25 @@
     python scripts/render_clip.py --clip path/to/clip.txt --backend matplotlib --gif --out clip.mp4
 
 Looping clips play on past their end with the root carried forward cycle after cycle, as the environments see
-them; non-looping clips hold their last frame.
+them; non-looping clips hold their last frame. A missing or malformed clip is one line on stderr and exit status 1
+(``--debug``: the traceback).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
-import torch
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mimic.envs.character import load_character
-from mimic.envs.factory import build_library
-from mimic.render import BACKENDS, render_video
+import torch  # noqa: E402
+
+from mimic.cli import one_line_errors, take_debug_flag  # noqa: E402
+from mimic.envs.character import load_character  # noqa: E402
+from mimic.envs.factory import build_library  # noqa: E402
+from mimic.render import BACKENDS, render_video  # noqa: E402
 
 
 def clip_joint_q(character_name: str, clip: str | None, skill: str, seconds: float, fps: float) -> tuple:
@@ -42,6 +48,7 @@ def main() -> None:
     ap.add_argument("--width", type=int, default=640)
     ap.add_argument("--height", type=int, default=480)
     ap.add_argument("--gif", action="store_true", help="also write the frames as a GIF next to --out")
+    ap.add_argument("--debug", action="store_true", help="show the traceback of an error")
     args = ap.parse_args()
 
     character, joint_q = clip_joint_q(args.character, args.clip, args.skill, args.seconds, args.fps)
@@ -56,4 +63,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    take_debug_flag(sys.argv)
+    with one_line_errors():
+        main()

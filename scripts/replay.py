@@ -2,7 +2,9 @@
 simulated character with the reference motion beside it as a ghost.
 
     python scripts/replay.py run=outputs/2026-12-13/12-00-00 [checkpoint=FILE] [out=replay.mp4] [seconds=10]
-                             [backend=auto|mujoco|matplotlib] [gif=true] [device=cpu]
+                             [backend=auto|mujoco|matplotlib] [gif=true] [device=cpu] [--debug]
+
+A missing or damaged run or checkpoint is one line on stderr and exit status 1 (``--debug``: the traceback).
 """
 
 from __future__ import annotations
@@ -12,12 +14,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import torch  # noqa: E402
-from torchrl.envs.utils import ExplorationType, set_exploration_type  # noqa: E402
-
-from mimic.algos.policy_io import load_policy, saved_config  # noqa: E402
-from mimic.envs.factory import make_env  # noqa: E402
-from mimic.render import render_video  # noqa: E402
+from mimic.cli import one_line_errors, take_debug_flag  # noqa: E402
 
 USAGE = __doc__.split("\n\n")[1]
 
@@ -36,6 +33,13 @@ def parse(argv: list[str]) -> dict[str, str]:
 
 def main(argv: list[str] | None = None) -> dict:
     args = parse(sys.argv[1:] if argv is None else argv)
+    import torch
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from mimic.algos.policy_io import load_policy, saved_config
+    from mimic.envs.factory import make_env
+    from mimic.render import render_video
+
     source = args.get("checkpoint") or args["run"]
     cfg = saved_config(source)
     cfg.env.device = args.get("device", "cpu")
@@ -75,4 +79,6 @@ def main(argv: list[str] | None = None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    sys.argv = take_debug_flag(sys.argv)
+    with one_line_errors():
+        main()

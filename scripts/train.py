@@ -10,51 +10,132 @@ Under torchrun each rank runs ``env.num_envs`` envs (on ``cuda:LOCAL_RANK`` when
 CPU); rank 0 alone logs, evaluates and writes the run directory (Hydra's files included). No ``-m`` sweeps under
 torchrun. A run may be resumed with any number of processes.
 
-Logs, checkpoints and the resolved config go to the run directory (``run_dir``, default Hydra's output dir;
-a resumed run continues in its own directory). Ctrl-C saves a checkpoint and exits.
+Logs (``train.log``), checkpoints and the resolved config go to the run directory (``run_dir``, default Hydra's
+output dir). A resumed run continues in its own directory with its own config: the command line may change only
+``mimic.config.RESUME_SAFE_KEYS`` (budgets, evaluation, logging, checkpointing, device), and the budgets are totals
+over the whole run. Ctrl-C saves a checkpoint and exits; a second Ctrl-C exits at once. Errors a user can fix are
+one line on stderr and exit status 1 (``--debug`` or ``HYDRA_FULL_ERROR=1`` shows the traceback); a failed or empty
+invocation leaves no run directory.
 """
 
 from __future__ import annotations
 
-import functools
 import os
 import sys
 from pathlib import Path
 
-import hydra
-from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig
-
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import mimic.config  # noqa: E402,F401  (registers the schema as base_config)
-from mimic.algos.distributed import init_distributed, launched_world_size  # noqa: E402
-from mimic.algos.trainer import Trainer  # noqa: E402
+from mimic.cli import one_line_errors, remove_empty_run_dir, run_logging, take_debug_flag  # noqa: E402
+from mimic.errors import Aborted, BudgetReached  # noqa: E402
 
 # Ranks other than 0 must not write Hydra's output directory (.hydra/, the job log): point it at the launch
 # directory, which exists, and switch its files off. Hydra lets the last of repeated overrides win.
 _SILENT_HYDRA = ("hydra.output_subdir=null", "hydra/job_logging=disabled", "hydra/hydra_logging=disabled")
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="config")
-def main(cfg: DictConfig) -> float | None:
-    from mimic.envs.factory import make_env
+def train(cfg) -> float | None:
+    """The Hydra task: one run (one job of a sweep). Returns the last evaluation's NR (what sweepers optimise)."""
+    with one_line_errors():
+        return _train(cfg)
 
-    ctx = init_distributed(cfg.env.device)
-    cfg.env.device = ctx.device  # cuda:LOCAL_RANK under torchrun
-    run_dir = cfg.run_dir or (None if cfg.resume else HydraConfig.get().runtime.output_dir)
-    run_dir = ctx.broadcast_object(run_dir)  # Hydra's timestamped directory may differ between ranks
-    trainer = Trainer(cfg, functools.partial(make_env, cfg), run_dir=run_dir, ctx=ctx)
+
+def _train(cfg) -> float | None:
+    import functools
+    import logging
+
+    from hydra.core.hydra_config import HydraConfig
+
+    from mimic import CONF_DIR
+    from mimic.config import config_for_resume, resume_run_dir, validate_config
+
+    log = logging.getLogger("mimic.train")
+    hydra_cfg = HydraConfig.get()
+    output_dir = Path(hydra_cfg.runtime.output_dir)
+    rank = int(os.environ.get("RANK", "0"))
+    run_dir = Path(cfg.run_dir) if cfg.run_dir else (resume_run_dir(cfg.resume) if cfg.resume else output_dir)
+    fresh_output_dir = not cfg.run_dir and not cfg.resume  # Hydra's outputs/<date>/<time>, made for this call
+    run_log = trainer = ctx = None
+    started = finished = False
     try:
+        validate_config(cfg)  # before anything is built: values where declared, unknown keys (`+env.num_env=3`)
+        if rank == 0 and cfg.resume and not Path(cfg.resume).exists():
+            raise FileNotFoundError(f"resume={cfg.resume}: no such run directory or checkpoint file")
+        run_log = run_logging(run_dir if rank == 0 else None, rank=rank)
+        log.debug("command: %s", " ".join(sys.argv))
+        log.info("%s %s; loading torch, TorchRL and the simulator ...",
+                 "resuming the run in" if cfg.resume else "run directory", run_dir)
+        from mimic.config import budget_reached, budget_reached_message
+
+        resume = None
+        if cfg.resume:
+            from mimic.algos.checkpoint import resolve_resume
+
+            resume = resolve_resume(cfg.resume, map_location="cpu", skipped=(rejected := []))
+            ckpt, resumed_dir, state = resume
+            cfg = config_for_resume(state["config"], cfg, list(hydra_cfg.overrides.task), resumed_dir, CONF_DIR)
+            run_dir = Path(resumed_dir)
+            counters = (int(state["iteration"]), int(state["samples"]), float(state.get("wall_time", 0.0)))
+        else:
+            counters = (0, 0, 0.0)
+        reached = budget_reached(cfg.train, *counters)
+        if reached:
+            raise BudgetReached(budget_reached_message(reached, cfg.train, *counters))
+
+        from mimic.algos.distributed import init_distributed
+        from mimic.algos.trainer import Trainer
+        from mimic.envs.factory import make_env
+
+        ctx = init_distributed(cfg.env.device)
+        cfg.env.device = ctx.device  # cuda:LOCAL_RANK under torchrun
+        if not cfg.resume:
+            run_dir = Path(ctx.broadcast_object(str(run_dir)))  # Hydra's timestamped directory may differ by rank
+        trainer = Trainer(cfg, functools.partial(make_env, cfg), run_dir=run_dir, ctx=ctx,
+                          resume=None if resume is None else (*resume, rejected))
+        started = True
         result = trainer.run()
+        if ctx.is_main:
+            log.info("done: %s", trainer.final_summary(result))
+        finished = True
+        # The return value is what Hydra sweepers optimise: the last evaluation's NR when there was one.
+        return result.get("eval_nr")
+    except KeyboardInterrupt as exc:
+        if isinstance(exc, Aborted):
+            raise
+        if not started:
+            raise Aborted("Ctrl-C during start-up: stopped before training; nothing was saved") from None
+        raise Aborted(f"Ctrl-C: stopped; the run's checkpoints are in {run_dir}") from None
+    except BaseException as exc:
+        if run_log is not None:
+            log.debug("failed", exc_info=exc)  # the traceback, for train.log only
+        raise
     finally:
-        trainer.close()
-        ctx.close()
-    # The return value is what Hydra sweepers optimise: the last evaluation's NR when there was one.
-    return result.get("eval_nr")
+        try:
+            if trainer is not None:
+                trainer.close()
+            if ctx is not None:
+                ctx.close()
+        finally:
+            if run_log is not None:
+                run_log.close()
+            if not finished and rank == 0:  # nothing worth keeping: no directory left behind
+                parents = 2 if fresh_output_dir else 0  # outputs/<date>/<time>
+                remove_empty_run_dir(run_dir, empty_parents=parents)
+                if output_dir != run_dir:
+                    remove_empty_run_dir(output_dir, empty_parents=parents)
+
+
+def main() -> None:
+    import hydra
+
+    import mimic.config  # noqa: F401  (registers the schema as base_config, and the run-directory resolvers)
+
+    hydra.main(version_base="1.3", config_path="../conf", config_name="config")(train)()
 
 
 if __name__ == "__main__":
-    if launched_world_size() > 1 and int(os.environ.get("RANK", "0")) > 0:
+    sys.argv = take_debug_flag(sys.argv)
+    if int(os.environ.get("WORLD_SIZE", "1")) > 1 and int(os.environ.get("RANK", "0")) > 0:
         sys.argv += [*_SILENT_HYDRA, f"hydra.run.dir={os.getcwd()}"]
-    main()
+    with one_line_errors():
+        main()

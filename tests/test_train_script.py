@@ -48,6 +48,14 @@ def test_sigkill_resume_and_corrupt_checkpoint(tmp_path):
     out = train(run, f"resume={run}", f"train.max_iterations={previous_iteration + 2}")
     assert out.returncode == 0, out.stderr[-2000:]
     assert newest.name in out.stderr
+    # It says what it resumed and how it ended; Warp's banner and module lines went to train.log only.
+    resumed = run / "checkpoints" / f"ckpt_{previous_iteration:08d}.pt"
+    assert f"resumed {resumed} (iteration {previous_iteration}," in out.stdout
+    assert f"done: run directory {run} | stopped (max_iterations) at iteration {previous_iteration + 2}" in out.stdout
+    assert "Warp" not in out.stdout + out.stderr and "load on device" not in out.stdout + out.stderr
+    log = (run / "train.log").read_text()
+    assert "Warp 1." in log and "load on device" in log and "building 2 training envs of humanoid" in log
+    assert (run / "checkpoints" / f"{newest.name}.rejected").exists()  # the torn one, set aside
     _, state = load_latest(run)
     assert int(state["iteration"]) == previous_iteration + 2
     rows = [r.split(",")[0] for r in (run / "metrics.csv").read_text().strip().splitlines()[1:]]

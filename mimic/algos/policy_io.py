@@ -44,5 +44,7 @@ def load_policy(run_or_checkpoint: str | Path, env, device=None) -> LoadedPolicy
 def saved_config(run_or_checkpoint: str | Path) -> DictConfig:
     """Just the resolved config of a run (to build its env before the policy)."""
     target = Path(run_or_checkpoint)
+    if not target.exists():
+        raise FileNotFoundError(f"no run directory or checkpoint at {target}")
     state = load_latest(target, map_location="cpu")[1] if target.is_dir() else load_checkpoint(target, "cpu")
     return OmegaConf.create(state["config"])

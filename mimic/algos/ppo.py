@@ -11,6 +11,7 @@ from torchrl.objectives import ClipPPOLoss, ValueEstimators
 from mimic.algos.distributed import SingleProcess, mean_over_ranks, standardize, unique_params
 from mimic.algos.networks import action_std
 from mimic.config import Estimator, as_member
+from mimic.errors import NonFiniteError
 
 _ESTIMATORS = {Estimator.gae: ValueEstimators.GAE, Estimator.td_lambda: ValueEstimators.TDLambda}
 
@@ -128,7 +129,7 @@ class PPOUpdater:
         mb = max(1, n // self.num_minibatches)
         sums: dict[str, torch.Tensor] = {}
         count = 0
-        for _ in range(self.num_epochs):
+        for epoch in range(self.num_epochs):
             perm = torch.randperm(n, device=flat.device)
             for start in range(0, n - mb + 1, mb):
                 batch = flat[perm[start : start + mb]]
@@ -146,6 +147,13 @@ class PPOUpdater:
                 total.backward()
                 self.ctx.average_gradients_(self._all_params)
                 grad_norms = self._clip_grads()
+                # A NaN/inf loss or gradient would make every parameter NaN at this step: stop before it.
+                if not bool(torch.isfinite(torch.stack([total.detach(), *grad_norms.values()])).all()):
+                    raise NonFiniteError(
+                        f"non-finite PPO loss or gradient at epoch {epoch + 1}, minibatch {start // mb + 1} "
+                        f"(policy loss {float(out['loss_objective'].detach()):.4g}, critic loss "
+                        f"{float(out['loss_critic'].detach()):.4g}"
+                        + "".join(f", {k} {float(v):.4g}" for k, v in grad_norms.items()) + ")")
                 self.optimizer.step()
                 step_metrics = {
                     "loss_policy": out["loss_objective"].detach(),

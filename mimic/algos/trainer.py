@@ -11,10 +11,18 @@ Data-parallel (``torchrun``, see ``mimic.algos.distributed``): ``env.num_envs`` 
 ranks. Only rank 0 logs, evaluates and writes checkpoints, which hold rank 0's state. On resume (with any world
 size) every rank loads the networks, optimizer and counters; rank 0 also restores its RNG, env and collector
 state, while the other ranks start their envs from a reset with fresh RNG streams.
+
+Safety: a resumed run must have the run's own config (``mimic.config.resume_differences``: only the keys of
+``RESUME_SAFE_KEYS`` may differ); budgets are totals over the whole run, and a run asked to train past a budget it
+has already reached raises ``BudgetReached``. Checkpoints are written every ``checkpoint_every`` iterations and every
+``checkpoint_every_s`` seconds. Training stops with ``NonFiniteError`` (nothing saved from that iteration, the last
+good checkpoint kept) when a batch, a loss or the parameters turn non-finite. Messages go to the ``mimic.train``
+logger (printed with tqdm when no logging is configured).
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import random
@@ -40,17 +48,25 @@ from mimic.algos.checkpoint import (
     resolve_resume,
     restore_rng,
     save_checkpoint,
+    set_aside_newer,
 )
 from mimic.algos.distributed import SingleProcess, agreed_choice, update_normalizer
 from mimic.algos.evaluate import evaluate
 from mimic.algos.logger import RunLogger
 from mimic.algos.networks import OBS_KEY, build_actor_critic, hidden_layers_in_bf16
 from mimic.algos.ppo import PPOUpdater, compute_advantages, make_loss, make_optimizer
-from mimic.config import HiddenPrecision
+from mimic.config import (
+    HiddenPrecision,
+    budget_reached,
+    budget_reached_message,
+    budget_text,
+    resume_differences,
+    validate_config,
+)
+from mimic.errors import Aborted, BudgetReached, ConfigError, NonFiniteError
 
+log = logging.getLogger("mimic.train")
 EnvFn = Callable[..., EnvBase]  # env_fn(num_envs=..., eval_mode=..., seed=...) -> EnvBase
-# Config sections that define the learning problem; a resume that changes them gets a warning.
-_PROBLEM_SECTIONS = ("env", "algo", "character", "skill", "task", "reward", "seed")
 # Metrics that depend on wall-clock time (excluded from exact-reproducibility comparisons).
 TIME_METRICS = ("wall_s", "samples_per_s", "time_collect_s", "time_update_s", "time_eval_s")
 _STOP_REASONS = (None, "max_iterations", "max_samples", "max_wall_seconds", "interrupted")
@@ -68,15 +84,6 @@ def config_to_container(cfg) -> dict:
     return dict(cfg)
 
 
-def _flat_diff(a, b, prefix="") -> list[str]:
-    if isinstance(a, dict) and isinstance(b, dict):
-        out = []
-        for key in sorted(set(a) | set(b), key=str):
-            out += _flat_diff(a.get(key), b.get(key), f"{prefix}{key}.")
-        return out
-    return [] if a == b else [f"{prefix[:-1]}: {a!r} -> {b!r}"]
-
-
 class Trainer:
     """PPO on a batched TorchRL env.
 
@@ -90,7 +97,10 @@ class Trainer:
     """
 
     def __init__(self, cfg, env_fn: EnvFn, run_dir: str | os.PathLike | None = None, progress: bool = True,
-                 ctx: SingleProcess | None = None):
+                 ctx: SingleProcess | None = None, resume: tuple | None = None):
+        """``resume``: what ``resolve_resume(cfg.resume)`` returned (and, optionally, the list of newer checkpoints
+        it skipped), when the caller has loaded it already."""
+        validate_config(cfg)
         self.cfg = cfg
         self.env_fn = env_fn
         self.ctx = ctx or SingleProcess()
@@ -98,9 +108,16 @@ class Trainer:
         resume_state = None
         resumed_dir = None
         self.resumed_from: Path | None = None
+        rejected: list[Path] = []
         if cfg.resume:
-            ckpt_path, resumed_dir, resume_state = resolve_resume(cfg.resume, map_location="cpu")
+            ckpt_path, resumed_dir, resume_state, *skipped = resume or resolve_resume(
+                cfg.resume, map_location="cpu", skipped=rejected)
+            rejected = list(skipped[0]) if skipped else rejected
             self.resumed_from = ckpt_path
+            diff = resume_differences(resume_state["config"], cfg)
+            if diff:
+                raise ConfigError(f"resume={cfg.resume}: a resumed run keeps the run's own config (only "
+                                  "mimic.config.RESUME_SAFE_KEYS may change), but " + "; ".join(diff))
         run_dir = run_dir or cfg.run_dir or resumed_dir
         if run_dir is None:
             raise ValueError("Trainer needs a run directory: pass run_dir, set cfg.run_dir, or resume a run")
@@ -112,12 +129,19 @@ class Trainer:
             )
         if self.ctx.is_main:
             self.run_dir.mkdir(parents=True, exist_ok=True)
+        if resume_state is not None and self.ctx.is_main and Path(resumed_dir).resolve() == self.run_dir.resolve():
+            for moved in set_aside_newer(self.run_dir, int(resume_state["iteration"]), rejected):
+                why = "it could not be used" if moved.suffix == ".rejected" else "the resume starts from an older one"
+                self._say(f"set aside {moved.name} ({why}): the run continues from {ckpt_path.name}", logging.WARNING)
 
         rank_seed = int(cfg.seed) + self.ctx.rank
         seed_everything(rank_seed)
         # Decaying states reach denormal floats, which made CPU physics steps ~5x slower (notes/torchrl.md).
         torch.set_flush_denormal(True)
+        t_build = time.perf_counter()
+        self._say(f"building {cfg.env.num_envs} training envs of {self._problem()} on {cfg.env.device} ...")
         self.env = env_fn(num_envs=cfg.env.num_envs, eval_mode=False, seed=rank_seed)
+        self._say(f"built the training envs in {time.perf_counter() - t_build:.1f} s")
         self.device = self.env.device
         self.num_envs = int(self.env.batch_size.numel())
         self.steps_per_env = int(cfg.train.steps_per_env)
@@ -150,9 +174,14 @@ class Trainer:
         self.episode_steps = torch.zeros(self.num_envs, dtype=torch.long, device=self.device)
         self._stop_requested = False
         self._saved_iteration = -1
+        self.last_checkpoint: Path | None = None  # newest checkpoint of this run written or resumed from
+        self.last_save_seconds = math.nan  # how long the last checkpoint took to write (and verify)
         if resume_state is not None:
             self._load(resume_state)
             self._saved_iteration = self.iteration
+            self.last_checkpoint = self.resumed_from
+            self._say(f"resumed {self.resumed_from} (iteration {self.iteration}, {self.samples} samples, "
+                      f"{self.wall_time:.1f} s of training so far)")
         # Ranks seeded differently built different initial weights: all start from rank 0's.
         self.ctx.broadcast_(list(self.actor.state_dict().values()) + list(self.critic.state_dict().values()))
         self.logger: RunLogger | None = None
@@ -185,11 +214,6 @@ class Trainer:
         }
 
     def _load(self, state: dict) -> None:
-        diff = [d for s in _PROBLEM_SECTIONS
-                for d in _flat_diff({s: state["config"].get(s)}, {s: config_to_container(self.cfg).get(s)})]
-        if diff and self.ctx.is_main:
-            warnings.warn("resuming with a config that differs from the checkpoint's: " + "; ".join(diff),
-                          RuntimeWarning, stacklevel=3)
         self.actor.load_state_dict(state["actor"])
         self.critic.load_state_dict(state["critic"])
         self.optimizer.load_state_dict(state["optimizer"])
@@ -217,9 +241,52 @@ class Trainer:
         if not self.ctx.is_main:
             self._saved_iteration = self.iteration
             return None
+        t0 = time.perf_counter()
         path = save_checkpoint(self.run_dir, self.state_dict(), keep=self.cfg.train.keep_checkpoints)
+        self.last_save_seconds = time.perf_counter() - t0
         self._saved_iteration = self.iteration
+        self.last_checkpoint = path
+        log.debug("wrote %s in %.3f s", path.name, self.last_save_seconds)
         return path
+
+    # ------------------------------------------------------------------------------------------- messages
+    def _say(self, message: str, level: int = logging.INFO) -> None:
+        """A message for the user (rank 0): to the ``mimic.train`` logger, or printed when logging is not set up."""
+        if not self.ctx.is_main:
+            return
+        if log.hasHandlers():
+            log.log(level, message)
+        else:
+            tqdm.write(message)
+
+    def _problem(self) -> str:
+        character = (self.cfg.get("character") or {}).get("name", "?")
+        skill = (self.cfg.get("skill") or {}).get("name", "?")
+        return f"{character} ({skill})"
+
+    def _last_checkpoint_text(self) -> str:
+        if self.last_checkpoint is None:
+            return "no checkpoint was written"
+        return f"the last checkpoint is {self.last_checkpoint} (iteration {self._saved_iteration})"
+
+    def _check_batch(self, data) -> None:
+        """Refuse to learn from (or fill the normaliser with) a batch that holds NaN or infinity."""
+        keys = [k for k in (OBS_KEY, "action", self.loss.tensor_keys.sample_log_prob, ("next", "reward"))
+                if k in data.keys(include_nested=True)]
+        ok = torch.stack([torch.isfinite(data[k]).all() for k in keys])
+        if not bool(ok.all()):
+            bad = [str(k) for k, good in zip(keys, ok.tolist()) if not good]
+            raise NonFiniteError(f"the collected batch holds non-finite {', '.join(bad)}")
+
+    def _check_parameters(self) -> None:
+        """Refuse to go on with NaN / inf parameters (screened by their sums: ~0.3 ms at 1024-512 on a CPU)."""
+        named = [(f"actor.{k}", v) for k, v in self.actor.named_parameters()]
+        named += [(f"critic.{k}", v) for k, v in self.critic.named_parameters()]
+        if bool(torch.isfinite(torch.stack([v.detach().sum() for _, v in named])).all()):
+            return
+        bad = [k for k, v in named if not bool(torch.isfinite(v).all())]
+        if bad:
+            raise NonFiniteError(f"parameters turned non-finite in the PPO update: {', '.join(bad[:4])}")
 
     # ------------------------------------------------------------------------------------------ iteration
     def _episode_stats(self, data) -> dict[str, float]:
@@ -265,6 +332,7 @@ class Trainer:
         Returns the samples spent (counted in ``samples`` and the wall time)."""
         t0 = time.perf_counter()
         data = next(self._batches)
+        self._check_batch(data)
         self._episode_stats(data)  # keeps the per-env episode counters right
         update_normalizer(self.normalizer, data[OBS_KEY], self.ctx)
         frames = data.numel() * self.ctx.world_size
@@ -276,11 +344,13 @@ class Trainer:
         t0 = time.perf_counter()
         data = next(self._batches)
         t1 = time.perf_counter()
+        self._check_batch(data)
         episodes = self._episode_stats(data)
         # The update runs under the normaliser that collected the batch, so the batch is exactly on-policy (the
         # log-probabilities the collector stored are pi_old's); the batch's statistics enter only afterwards.
         compute_advantages(self.loss, data)
         losses = self.updater.update(data)
+        self._check_parameters()
         update_normalizer(self.normalizer, data[OBS_KEY], self.ctx)
         t2 = time.perf_counter()
         frames = data.numel() * self.ctx.world_size
@@ -302,6 +372,7 @@ class Trainer:
         """Deterministic evaluation on the eval env; the global RNG streams are left untouched."""
         rng = capture_rng()
         if self.eval_env is None:
+            self._say(f"building {self.cfg.train.eval_episodes} evaluation envs ...")
             self.eval_env = self.env_fn(num_envs=self.cfg.train.eval_episodes, eval_mode=True,
                                         seed=int(self.cfg.seed) + 1)
         # Same seed every time, so successive evaluations differ only by the policy.
@@ -317,23 +388,16 @@ class Trainer:
         return _STOP_REASONS[agreed_choice(_STOP_REASONS.index(reason), self.ctx)]
 
     def _local_stop_reason(self) -> str | None:
-        t = self.cfg.train
         if self._stop_requested:
             return "interrupted"
-        if t.max_iterations is not None and self.iteration >= t.max_iterations:
-            return "max_iterations"
-        if t.max_samples is not None and self.samples >= t.max_samples:
-            return "max_samples"
-        if t.max_wall_seconds is not None and self.wall_time >= t.max_wall_seconds:
-            return "max_wall_seconds"
-        return None
+        return budget_reached(self.cfg.train, self.iteration, self.samples, self.wall_time)
 
     def _on_sigint(self, signum, frame):
         if self._stop_requested:
-            raise KeyboardInterrupt
+            raise Aborted(f"second Ctrl-C: stopped at once, without saving iteration {self.iteration}; "
+                          f"{self._last_checkpoint_text()}")
         self._stop_requested = True
-        if self.ctx.is_main:
-            tqdm.write("Ctrl-C: finishing this iteration and saving a checkpoint (press again to abort without saving)")
+        self._say("Ctrl-C: finishing this iteration and saving a checkpoint (press again to abort without saving)")
 
     def run(self) -> dict:
         """Train until a stop condition (or Ctrl-C); returns the last iteration's metrics with ``stop_reason``."""
@@ -348,11 +412,23 @@ class Trainer:
         last: dict = {}
         last_nr = math.nan
         reason = self._should_stop()
+        if reason is not None and reason != "interrupted":
+            bar.close()
+            if previous_handler is not None:
+                signal.signal(signal.SIGINT, previous_handler)
+            if self.logger is not None:
+                self.logger.close()
+            raise BudgetReached(budget_reached_message(reason, t, self.iteration, self.samples, self.wall_time))
+        every_s = t.get("checkpoint_every_s")
+        self._say(("budgets (totals over the whole run, not extra): " if self.resumed_from else "budget: ")
+                  + budget_text(t, self.iteration, self.samples, self.wall_time))
+        self._last_save_clock = time.monotonic()
         try:
             if reason is None and float(self.normalizer.count) == 0:
-                self.warm_up_normalizer()
+                self._say(f"collecting one batch ({per_iteration} samples) to fill the observation normaliser ...")
+                self._guarded(self.warm_up_normalizer)
             while reason is None:
-                metrics = self.train_iteration()
+                metrics = self._guarded(self.train_iteration)
                 if t.eval_every and self.iteration % t.eval_every == 0 and self.ctx.is_main:
                     t_eval = time.perf_counter()
                     metrics.update(self.evaluate())
@@ -365,12 +441,14 @@ class Trainer:
                 bar.set_postfix(it=self.iteration, sps=f"{metrics['samples_per_s']:.0f}",
                                 reward=f"{metrics['reward_mean']:.3f}", NR=f"{last_nr:.3f}")
                 if t.log_every and self.iteration % t.log_every == 0 and self.ctx.is_main:
-                    tqdm.write(self._summary_line(metrics))
-                if t.checkpoint_every and self.iteration % t.checkpoint_every == 0:
-                    self.save()
+                    self._say(self._summary_line(metrics))
+                if ((t.checkpoint_every and self.iteration % t.checkpoint_every == 0)
+                        or (every_s and time.monotonic() - self._last_save_clock >= every_s)):
+                    self._guarded(self.save, saving=True)
+                    self._last_save_clock = time.monotonic()
                 reason = self._should_stop()
             if self._saved_iteration != self.iteration:
-                self.save()
+                self._guarded(self.save, saving=True)
             self.ctx.barrier()  # the run ends on every rank once rank 0's last checkpoint is on disk
         finally:
             bar.close()
@@ -378,9 +456,32 @@ class Trainer:
                 self.logger.close()
             if previous_handler is not None:
                 signal.signal(signal.SIGINT, previous_handler)
-        if reason == "interrupted" and self.ctx.is_main:
-            tqdm.write(f"stopped by Ctrl-C at iteration {self.iteration}; checkpoint in {self.run_dir}")
-        return {**last, "stop_reason": reason, "iteration": self.iteration, "samples": self.samples}
+        if reason == "interrupted":
+            self._say(f"stopped by Ctrl-C at iteration {self.iteration}; checkpoint in {self.run_dir}")
+        return {**last, "stop_reason": reason, "iteration": self.iteration, "samples": self.samples,
+                "wall_s": self.wall_time, "eval_nr": last_nr if not math.isnan(last_nr) else last.get("eval_nr"),
+                "checkpoint": None if self.last_checkpoint is None else str(self.last_checkpoint)}
+
+    def _guarded(self, step: Callable, saving: bool = False):
+        """``step()``, with a non-finite batch / loss / parameter turned into an error that says what was kept."""
+        try:
+            return step()
+        except NonFiniteError as exc:
+            where = self.iteration if saving else self.iteration + 1
+            raise NonFiniteError(f"training stopped at iteration {where}: {exc}. Nothing of this iteration was "
+                                 f"saved; {self._last_checkpoint_text()}") from None
+
+    def final_summary(self, result: dict) -> str:
+        """What a run ends with: where it is, why it stopped, its last numbers and checkpoint."""
+        parts = [f"run directory {self.run_dir}",
+                 f"stopped ({result.get('stop_reason')}) at iteration {self.iteration}, {self.samples} samples, "
+                 f"{self.wall_time:.1f} s of training"]
+        if "reward_mean" in result:
+            parts.append(f"reward {result['reward_mean']:.4f}, episode length {result['episode_length_mean']:.1f}")
+        if result.get("eval_nr") is not None and not math.isnan(result["eval_nr"]):
+            parts.append(f"last evaluation NR {result['eval_nr']:.3f}")
+        parts.append(f"checkpoint {self.last_checkpoint}" if self.last_checkpoint else "no checkpoint")
+        return " | ".join(parts)
 
     def _summary_line(self, m: dict) -> str:
         parts = [f"it {m['iteration']}", f"samples {m['samples']}", f"{m['samples_per_s']:.0f}/s",

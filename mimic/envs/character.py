@@ -24,6 +24,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from mimic import ASSETS_DIR, CONF_DIR, PROJECT_ROOT
+from mimic.errors import ConfigError
 from mimic.motion.clip import CLIP_LAYOUTS
 from mimic.motion.skeleton import JOINT_COORDS, JOINT_DOFS, Skeleton
 
@@ -158,7 +159,7 @@ class Character:
     def skill_clip(self, skill: str) -> str:
         """The clip configured for ``skill`` (a clip name or a path)."""
         if skill not in self.skills:
-            raise ValueError(f"character '{self.name}' has no skill '{skill}' (skills: {sorted(self.skills)})")
+            raise ConfigError(f"character '{self.name}' has no skill '{skill}' (skills: {sorted(self.skills)})")
         return self.skills[skill]
 
     def skill_clip_path(self, skill: str) -> Path:
@@ -196,7 +197,7 @@ def load_character(name_or_cfg: str | Mapping[str, Any]) -> Character:
     if isinstance(name_or_cfg, str):
         path = CHARACTER_CONF_DIR / f"{name_or_cfg}.yaml"
         if not path.is_file():
-            raise ValueError(f"unknown character '{name_or_cfg}' (available: {available_characters()})")
+            raise ConfigError(f"unknown character '{name_or_cfg}' (available: {available_characters()})")
         cfg = OmegaConf.to_container(OmegaConf.load(path), resolve=True)
     elif isinstance(name_or_cfg, DictConfig):
         cfg = OmegaConf.to_container(name_or_cfg, resolve=True)

@@ -11,6 +11,7 @@ from omegaconf import DictConfig, OmegaConf
 from mimic.envs.character import Character, load_character
 from mimic.envs.mimic_env import EnvSettings, MimicEnv
 from mimic.envs.tasks import make_task
+from mimic.errors import ConfigError
 from mimic.motion.clip import CLIP_LAYOUTS, load_clip
 from mimic.motion.library import MotionLibrary
 
@@ -24,11 +25,20 @@ def skill_clips(character: Character, skill: Mapping[str, Any]) -> list[str]:
     means that character's walk); ``clips`` (a list of skill names or clip files) overrides it for multi-clip
     skills. Anything else is an error that lists the character's skills."""
     entries = skill.get("clips") or [skill["name"]]
+    key = "skill.clips" if skill.get("clips") else "skill.name"
     files = []
     for entry in entries:
         path = Path(str(entry))
-        files.append(str(path) if entry not in character.skills and path.is_file()
-                     else str(character.skill_clip_path(str(entry))))
+        if entry in character.skills:
+            files.append(str(character.skill_clip_path(str(entry))))
+        elif path.is_file():
+            files.append(str(path))
+        elif path.suffix or len(path.parts) > 1:  # meant as a file
+            raise FileNotFoundError(f"{key}: no clip file {str(entry)!r} (from {Path.cwd()}), and it is not a "
+                                    f"skill of character '{character.name}' either")
+        else:
+            raise ConfigError(f"{key}: character '{character.name}' has no skill {str(entry)!r} (skills: "
+                              f"{sorted(character.skills)}) and there is no file of that name")
     return files
 
 

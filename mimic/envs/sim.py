@@ -25,8 +25,14 @@ a ball PD target is the child-frame-in-parent-frame quaternion, a hinge target i
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import ctypes
+import logging
 import math
+import os
+import sys
+import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
 from types import SimpleNamespace
@@ -41,9 +47,73 @@ from mimic.motion.rotations import quat_normalize, quat_rotate, quat_to_rotvec
 from mimic.motion.skeleton import ROOT_COORDS, ROOT_DOFS
 from mimic.motion.state import CharacterState
 
-wp.config.quiet = True
+__all__ = ["Simulator", "NATIVE_LOG"]
 
-__all__ = ["Simulator"]
+# What Warp and MuJoCo say (Warp's banner, its "Module ... load on device" lines and warnings, the CUDA-driver
+# notice its C code prints, MuJoCo's warnings) goes to this logger instead of the terminal and MuJoCo's
+# MUJOCO_LOG.TXT in the working directory. scripts/train.py sends it to the run's train.log only; without logging
+# set up, Python prints its warnings (not its info) to stderr.
+NATIVE_LOG = logging.getLogger("mimic.native")
+
+
+class _WarpToLogging:
+    """Warp's logger protocol (``warp.set_logger``) onto :data:`NATIVE_LOG`."""
+
+    def debug(self, message: str) -> None:
+        NATIVE_LOG.debug("Warp: %s", message)
+
+    def info(self, message: str) -> None:
+        NATIVE_LOG.info("Warp: %s", message)
+
+    def warning(self, message: str, category=None, stacklevel: int = 1) -> None:
+        NATIVE_LOG.warning("Warp: %s", str(message).strip())
+
+    def error(self, message: str) -> None:
+        NATIVE_LOG.error("Warp: %s", message)
+
+
+def _mujoco_warning(message: str) -> None:
+    NATIVE_LOG.warning("MuJoCo: %s", message)
+
+
+wp.set_logger(_WarpToLogging())
+mujoco.set_mju_user_warning(_mujoco_warning)  # instead of MUJOCO_LOG.TXT in the working directory and stdout
+
+
+@contextlib.contextmanager
+def _c_output_to_log():
+    """What C code writes to file descriptors 1 and 2 meanwhile goes to :data:`NATIVE_LOG`, line by line."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    with tempfile.TemporaryFile() as sink:
+        saved = []
+        try:
+            for fd in (1, 2):
+                saved.append((fd, os.dup(fd)))
+                os.dup2(sink.fileno(), fd)
+        except OSError:  # no such descriptor (a daemon, an embedded interpreter): leave the output alone
+            pass
+        try:
+            yield
+        finally:
+            with contextlib.suppress(Exception):
+                ctypes.CDLL(None).fflush(None)
+            sys.stdout.flush()
+            sys.stderr.flush()
+            for fd, copy_fd in saved:
+                os.dup2(copy_fd, fd)
+                os.close(copy_fd)
+        sink.seek(0)
+        for line in sink.read().decode(errors="replace").splitlines():
+            if line.strip():
+                NATIVE_LOG.info("%s", line.rstrip())
+
+
+def init_warp() -> None:
+    """Initialise Warp now (it would on first use), with what its C code prints routed to :data:`NATIVE_LOG`."""
+    if wp._src.context.runtime is None:
+        with _c_output_to_log():
+            wp.init()
 
 
 
@@ -348,6 +418,7 @@ class Simulator:
                  substeps: int = 8, kp, kd, torque_limit, layout: str = "auto", shard_size: int = 32,
                  env_spacing: float = 3.0, contact_bodies: list[int] | None = None, friction: float = 0.9,
                  graph: bool = True, threads: int = 1, njmax: int = 200, nconmax: int = 100, armature=None):
+        init_warp()
         self.device = torch.device(device)
         if layout == "auto":
             layout = "worlds" if self.device.type == "cuda" else "one_world"
