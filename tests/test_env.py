@@ -109,6 +109,15 @@ def test_partial_reset_touches_only_masked_envs():
     assert not torch.equal(after.joint_q[[3, 7]], before.joint_q[[3, 7]])
     assert torch.all(env.step_count[[3, 7]] == 0) and torch.all(env.step_count[others] == 3)
     assert out["observation"].shape == (16, 197 + 36)
+    # Only the restarted rows are recomputed: they must equal a full recomputation, and so must the cached
+    # step-ahead reference that the next residual action and reward use.
+    ahead = env._reference_ahead()
+    env._ref_ahead, env._last_obs = None, None
+    full = env._observe(env.sim.get_state())
+    assert torch.allclose(out["observation"][[3, 7]], full[[3, 7]], atol=1e-6)
+    fresh = env._reference_ahead()
+    assert torch.allclose(ahead.joint_q, fresh.joint_q, atol=1e-6)
+    assert torch.allclose(ahead.body_pos, fresh.body_pos, atol=1e-6)
 
 
 def test_reference_action_observation_is_the_next_reference_pose():

@@ -106,6 +106,8 @@ class MimicEnv(EnvBase):
         # The reference one policy step ahead. One sample serves three uses: the observation's reference action,
         # the next step's residual target, and, once that step is taken, the reward's reference.
         self._ref_ahead: CharacterState | None = None
+        # The last observation of every env: a partial reset recomputes only the rows of the envs it restarts.
+        self._last_obs: torch.Tensor | None = None
         self.rng = torch.Generator(device=device)
         self.rng.manual_seed(settings.seed)
 
@@ -190,7 +192,7 @@ class MimicEnv(EnvBase):
         elif self.task is not None:
             warnings.warn("the checkpoint holds no task goals (written before they were saved): the envs keep the "
                           "goals they have now")
-        self._ref_ahead = None
+        self._ref_ahead, self._last_obs = None, None
         self.clip_ids.copy_(state["clip_ids"])
         self.start_time.copy_(state["start_time"])
         self.step_count.copy_(state["step_count"])
@@ -209,11 +211,13 @@ class MimicEnv(EnvBase):
             mask = tensordict["_reset"].reshape(n)
         else:
             mask = torch.ones(n, dtype=torch.bool, device=self.device)
-        self._reset_envs(mask.nonzero().squeeze(-1))
+        env_ids = mask.nonzero().squeeze(-1)
+        self._reset_envs(env_ids)
         state = self.sim.get_state()
         false = torch.zeros(n, 1, dtype=torch.bool, device=self.device)
+        partial = self._last_obs is not None and env_ids.numel() < n
         return TensorDict(
-            observation=self._observe(state),
+            observation=self._observe(state, env_ids if partial else None),
             **self._metrics(state),
             fell=false.clone(),
             sim_failure=false.clone(),
@@ -228,7 +232,6 @@ class MimicEnv(EnvBase):
         k = env_ids.numel()
         if k == 0:
             return
-        self._ref_ahead = None
         lib = self.library
         clips = torch.randint(0, lib.num_clips, (k,), generator=self.rng, device=self.device)
         if self.settings.rsi:
@@ -244,6 +247,8 @@ class MimicEnv(EnvBase):
         self.sim.reset_envs(env_ids, ref.joint_q, ref.joint_qd)
         if self.task is not None:
             self.task.reset(env_ids, ref, self.rng)
+        if self._ref_ahead is not None:
+            self._ref_ahead.assign_rows(env_ids, lib.sample(clips, start + self.policy_dt))
 
     def _step(self, tensordict: TensorDict) -> TensorDict:
         action = tensordict["action"]
@@ -301,15 +306,23 @@ class MimicEnv(EnvBase):
             return {}
         return {k: v.unsqueeze(-1) for k, v in self.task.metrics(state).items()}
 
-    def _observe(self, state: CharacterState) -> torch.Tensor:
-        phase = self.library.phase(self.clip_ids, self.motion_time)
+    def _observe(self, state: CharacterState, env_ids: torch.Tensor | None = None) -> torch.Tensor:
+        """The observation of every env, or with ``env_ids`` that of those envs written into the last one."""
+        rows = slice(None) if env_ids is None else env_ids
+        sub = state if env_ids is None else state.index(env_ids)
+        phase = self.library.phase(self.clip_ids[rows], self.motion_time[rows])
         # [paper state | reference action | task goal]: the goal stays last, where task-specific encoders find it.
-        parts = [mimic_observation(state, phase)]
+        parts = [mimic_observation(sub, phase)]
         if self.settings.reference_action_obs:
-            parts.append(self.action_map.targets_to_action(self._reference_ahead().joint_q[:, 7:]))
+            parts.append(self.action_map.targets_to_action(self._reference_ahead().joint_q[rows, 7:]))
         if self.task is not None:
-            parts.append(self.task.observe(state))
-        return torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]
+            parts.append(self.task.observe(state)[rows])
+        obs = torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]
+        if env_ids is not None:
+            obs, rows_obs = self._last_obs.clone(), obs
+            obs[env_ids] = rows_obs
+        self._last_obs = obs
+        return obs
 
     def reference_action(self, times: torch.Tensor) -> torch.Tensor:
         """[N, A] normalized action whose PD targets are the reference pose of every env's clip at ``times``."""

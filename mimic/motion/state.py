@@ -38,6 +38,11 @@ class CharacterState:
     def index(self, idx) -> "CharacterState":
         return CharacterState(**{f.name: getattr(self, f.name)[idx] for f in fields(self)})
 
+    def assign_rows(self, idx, other: "CharacterState") -> None:
+        """Write ``other``'s characters into rows ``idx`` of every field, in place."""
+        for f in fields(self):
+            getattr(self, f.name)[idx] = getattr(other, f.name)
+
     def to(self, device) -> "CharacterState":
         return CharacterState(**{f.name: getattr(self, f.name).to(device) for f in fields(self)})
 
