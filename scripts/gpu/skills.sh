@@ -3,11 +3,18 @@
 # supervisor started in its own session (setsid) so it outlives the call that started it; later calls only watch.
 # A run whose directory holds checkpoints resumes. The old code's walk (carried as .old/, a `git archive` of the
 # commit before the trust-region fix) trains beside them for the before/after curve.
-# usage: skills.sh SECONDS   (training seconds per run; env: ROOT, default /tmp/skills)
+# usage: skills.sh SECONDS   (training seconds per run; env: ROOT, default /tmp/skills; SET=small: 5 runs + the old walk)
 S=$1; ROOT=${ROOT:-/tmp/skills}
 mkdir -p $ROOT
 common="train.eval_every=25 train.log_every=25"
 big=4096; small=1024
+if [ "${SET:-all}" = small ]; then
+  # a short lease: the walk comparison (new defaults, desired_kl 0.1, the old code below) and the backflip ablation
+  OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
+    --run "walk $S env.num_envs=$big" --run "walk_kl01 $S skill=walk algo.desired_kl=0.1 env.num_envs=$big" \
+    --run "backflip $S env.num_envs=$big" --run "backflip_no_rsi $S skill=backflip env.rsi=false env.num_envs=$big" \
+    --run "run $S env.num_envs=$big" -- $common > $ROOT/supervisor.log 2>&1 < /dev/null &
+else
 OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
   --run "walk $S env.num_envs=$big" --run "walk_kl01 $S skill=walk algo.desired_kl=0.1 env.num_envs=$big" --run "run $S env.num_envs=$big" --run "spinkick $S env.num_envs=$big" \
   --run "backflip $S env.num_envs=$big" --run "backflip_no_rsi $S skill=backflip env.rsi=false env.num_envs=$big" \
@@ -16,6 +23,7 @@ OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT
   --run "jump $S env.num_envs=$small" --run "kick $S env.num_envs=$small" --run "punch $S env.num_envs=$small" \
   --run "roll $S env.num_envs=$small" --run "spin $S env.num_envs=$small" --run "dance_a $S env.num_envs=$small" \
   --run "dance_b $S env.num_envs=$small" -- $common > $ROOT/supervisor.log 2>&1 < /dev/null &
+fi
 if [ -d .old ]; then
   extra=""; [ -d $ROOT/walk_before/checkpoints ] && extra="resume=$ROOT/walk_before"
   (cd .old && OMP_NUM_THREADS=1 PYTHONUNBUFFERED=1 setsid nohup python scripts/train.py skill=walk \
