@@ -27,6 +27,12 @@ env:
   layout: auto
   shard_size: 32
   sim_threads: 2  # CPU: threads that step the MuJoCo shards in parallel (mj_step releases the GIL)
+  # MuJoCo's solver caps (null: Newton's defaults, 100 iterations / 50 line-search; MimicKit uses 100/50 at 240 Hz,
+  # mjlab 10/20 at 200 Hz). Their effect on speed and learning: benchmarks/CPU.md, benchmarks/GPU.md.
+  solver_iterations: null
+  solver_ls_iterations: null
+  njmax: 200  # GPU: constraint rows per world (MuJoCo-Warp preallocates)
+  nconmax: 100  # GPU: contacts per world (40 overflowed for lying humanoids)
   # The policy also sees the action that reproduces the next reference pose (MimicKit-style target observation;
   # not in the paper, whose policy sees only the phase: set false for the paper's observation).
   reference_action_obs: true

@@ -107,6 +107,10 @@ class EnvCfg:
     layout: str = spec("auto", choices=("auto", "one_world", "worlds"))
     shard_size: int = spec(32, ge=1)
     sim_threads: int = spec(1, ge=1)  # CPU: threads stepping the MuJoCo shards in parallel (mj_step releases the GIL)
+    solver_iterations: Optional[int] = spec(None, ge=1)  # MuJoCo solver iterations cap (null: Newton's default, 100)
+    solver_ls_iterations: Optional[int] = spec(None, ge=1)  # line-search iterations cap (null: Newton's default, 50)
+    njmax: int = spec(200, ge=1)  # GPU (MuJoCo-Warp): constraint rows per world
+    nconmax: int = spec(100, ge=1)  # GPU (MuJoCo-Warp): contacts per world
     reference_action_obs: bool = False  # append the action that reproduces the next reference pose (not in the paper)
     residual_action: bool = False  # the action is an offset from that reference action (not in the paper)
 

@@ -46,6 +46,10 @@ class EnvSettings:
     layout: str = "auto"
     shard_size: int = 32
     sim_threads: int = 1
+    solver_iterations: int | None = None  # MuJoCo solver caps (None: Newton's defaults, 100 / 50)
+    solver_ls_iterations: int | None = None
+    njmax: int = 200  # MuJoCo-Warp constraint rows per world
+    nconmax: int = 100  # MuJoCo-Warp contacts per world
     max_body_speed: float = 100.0  # m/s; faster than this is a physics failure, not motion
     # Append to the observation the normalized action whose PD targets are the reference pose one policy step
     # ahead (MimicKit-style target observations, in action units). The paper gives the policy only the phase,
@@ -88,6 +92,8 @@ class MimicEnv(EnvBase):
             substeps=settings.substeps, kp=character.kp, kd=character.kd, torque_limit=character.torque_limit,
             layout=settings.layout, shard_size=settings.shard_size, threads=settings.sim_threads,
             contact_bodies=list(self.fall_contact_body_ids), armature=character.armature,
+            iterations=settings.solver_iterations, ls_iterations=settings.solver_ls_iterations,
+            njmax=settings.njmax, nconmax=settings.nconmax,
         )
         self.layout = JointLayout.from_types(character.joint_types, character.joint_names, device=device)
         self.action_map = ActionMap(self.layout, character.joint_limits, device=device)

@@ -219,13 +219,14 @@ class _OneWorldShard:
     """Up to ``shard_size`` characters in one MuJoCo C world, built through Newton."""
 
     def __init__(self, character, count, spacing, friction, coords, dofs, bodies,
-                 template: _OneWorldShard | None = None):
+                 template: _OneWorldShard | None = None, solver_options: dict | None = None):
         """``template``: a freshly built shard of the same ``count`` whose model is shared (never stepped yet)."""
         self.count, self.coords, self.dofs, self.bodies = count, coords, dofs, bodies
         self.origins = _grid(count, spacing)
         if template is None:
             self.model = _scene(character, count, False, self.origins, friction, "cpu")
-            self.solver = newton.solvers.SolverMuJoCo(self.model, use_mujoco_cpu=True, separate_worlds=False)
+            self.solver = newton.solvers.SolverMuJoCo(self.model, use_mujoco_cpu=True, separate_worlds=False,
+                                                      **(solver_options or {}))
             self.mj_model, self.mj_data = self.solver.mj_model, self.solver.mj_data
             # By default MuJoCo answers a non-finite coordinate by resetting the whole MjData, i.e. every character
             # of the shard. Without the auto-reset the bad values stay in that character's rows (characters share
@@ -340,11 +341,11 @@ class _Worlds:
     """N separate MuJoCo-Warp worlds, one character each, the substep loop captured in a Warp graph."""
 
     def __init__(self, character, count, friction, coords, dofs, bodies, device, substeps, dt, graph,
-                 njmax, nconmax):
+                 njmax, nconmax, solver_options: dict | None = None):
         self.count, self.coords, self.dofs, self.bodies = count, coords, dofs, bodies
         self.substeps, self.dt = substeps, dt
         self.model = _scene(character, count, True, np.zeros((count, 3)), friction, device)
-        self.solver = newton.solvers.SolverMuJoCo(self.model, njmax=njmax, nconmax=nconmax)
+        self.solver = newton.solvers.SolverMuJoCo(self.model, njmax=njmax, nconmax=nconmax, **(solver_options or {}))
         self.states = (self.model.state(), self.model.state())
         self.control = self.model.control()
         s0 = self.states[0]
@@ -417,7 +418,8 @@ class Simulator:
     def __init__(self, mjcf_path: str, num_envs: int, *, device: str = "cpu", sim_dt: float = 1 / 240,
                  substeps: int = 8, kp, kd, torque_limit, layout: str = "auto", shard_size: int = 32,
                  env_spacing: float = 3.0, contact_bodies: list[int] | None = None, friction: float = 0.9,
-                 graph: bool = True, threads: int = 1, njmax: int = 200, nconmax: int = 100, armature=None):
+                 graph: bool = True, threads: int = 1, njmax: int = 200, nconmax: int = 100, armature=None,
+                 iterations: int | None = None, ls_iterations: int | None = None):
         init_warp()
         self.device = torch.device(device)
         if layout == "auto":
@@ -440,12 +442,18 @@ class Simulator:
             self._contact_mask = torch.zeros(self.num_bodies, dtype=torch.bool, device=self.device)
             self._contact_mask[list(contact_bodies)] = True
         dims = (self.num_coords, self.num_dofs, self.num_bodies)
+        # MuJoCo's constraint solver: at most `iterations` Newton steps, `ls_iterations` line-search steps each
+        # (None: Newton's defaults, 100 / 50). MuJoCo C stops early at its tolerance; MuJoCo-Warp's batched solver
+        # runs until every world has converged or the cap, so on the GPU the cap is a speed knob.
+        solver_options = {k: v for k, v in (("iterations", iterations), ("ls_iterations", ls_iterations))
+                          if v is not None}
         if layout == "one_world":
             sizes = [min(shard_size, num_envs - start) for start in range(0, num_envs, shard_size)]
             built: dict[int, _OneWorldShard] = {}
             self._shards = []
             for n in sizes:
-                shard = _OneWorldShard(character, n, env_spacing, friction, *dims, template=built.get(n))
+                shard = _OneWorldShard(character, n, env_spacing, friction, *dims, template=built.get(n),
+                                       solver_options=solver_options)
                 built.setdefault(n, shard)
                 self._shards.append(shard)
             self._shard_start = np.cumsum([0] + sizes)
@@ -453,7 +461,7 @@ class Simulator:
             self._origins = torch.cat([s.origins_t for s in self._shards])
         else:
             self._worlds = _Worlds(character, num_envs, friction, *dims, str(self.device), substeps, sim_dt,
-                                   graph, njmax, nconmax)
+                                   graph, njmax, nconmax, solver_options)
             self._origins = None  # every world is at the origin
 
     # ---------------------------------------------------------------- control and stepping
