@@ -4,14 +4,7 @@
 # env: GPU_SECONDS (training seconds per run, default 1200), WATCH (seconds this call watches, default 500)
 set -uo pipefail
 T0=$(date +%s)
-bash .gpu/2/install.sh || exit 3
-mkdir -p ~/pyb && cp -r .gpu/2/pyb/* ~/pyb/
-echo "export PYTHONPATH=\$HOME/pyb:\$PYTHONPATH PYTHONUNBUFFERED=1" >> ~/gpu-env.sh
-source ~/gpu-env.sh
-nvidia-smi --query-gpu=name,memory.total --format=csv,noheader | tee $OUT/gpu.txt
-nproc | tee -a $OUT/gpu.txt; lscpu | grep "Model name" | tee -a $OUT/gpu.txt
-python -c "import torch, warp, newton, torchrl; print('torch', torch.__version__, 'warp', warp.__version__, 'newton', newton.__version__, 'torchrl', torchrl.__version__)" | tee -a $OUT/gpu.txt
-echo "install done at $(( $(date +%s) - T0 )) s" | tee -a $OUT/gpu.txt
+source scripts/gpu/install.sh || exit 3
 bash scripts/gpu/creatures.sh ${GPU_SECONDS:-1200}
 # The GPU image's warp has no CPU compiler (runtime.llvm is None), so only GPU work runs there.
 timeout 200 python -m pytest -m gpu -q -x -p no:cacheprovider --ignore tests/test_render.py 2>&1 | tail -15 | tee $OUT/pytest_gpu.txt
