@@ -17,7 +17,7 @@ if [ $PART != bench ]; then
   python scripts/bench_skills.py pack --root $ROOT --out $OUT --max-mb 14
 fi
 if [ $PART != stop ]; then
-  timeout ${BENCH_S:-170} python scripts/bench_env.py --device cuda --num-envs 4096 16384 --steps 200 2>&1 | grep -v "^Module" | tee $OUT/bench_env.txt
+  timeout ${BENCH_S:-170} python scripts/bench_env.py --device cuda --num-envs ${BENCH_ENVS:-4096 16384} --steps 200 2>&1 | grep -v "^Module" | tee $OUT/bench_env.txt
   timeout ${PROFILE_S:-110} python scripts/profile_iteration.py --device cuda --num-envs 4096 --warmup 2 --iterations 3 2>&1 | grep -v "^Module" | tee $OUT/profile.txt
 fi
 echo "final call ($PART) done at $(( $(date +%s) - L0 )) s into the lease"
