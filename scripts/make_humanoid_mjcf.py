@@ -1,7 +1,7 @@
 """Write assets/characters/humanoid.xml: DeepMimic's humanoid3d as a z-up MJCF.
 
-Every number below is the y-up value of /work/shared/notes/deepmimic_data.md section 2 (pybullet's
-``humanoid.urdf`` at ``globalScaling=0.25``), so the XML can be audited against the notes line by line.
+Every number below is the y-up value of pybullet_data's ``humanoid/humanoid.urdf`` at ``globalScaling=0.25``
+(the pybullet port's scale), so the XML can be audited against that file line by line.
 The script only converts axes; ``mimic.motion.mjcf_builder`` computes the solid-body inertias and writes the XML.
 
 Conventions of the output:

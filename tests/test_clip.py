@@ -1,4 +1,4 @@
-"""Tests of mimic.motion.clip against the pybullet_data clips (numbers from shared/notes/deepmimic_data.md §1)
+"""Tests of mimic.motion.clip against the pybullet_data clips (numbers read from those files)
 and against small hand-written clips."""
 
 from __future__ import annotations

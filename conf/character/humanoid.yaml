@@ -1,5 +1,7 @@
 # DeepMimic's humanoid3d (pybullet port scale), see assets/characters/humanoid.xml and
-# scripts/make_humanoid_mjcf.py. Numbers: /work/shared/notes/deepmimic_data.md section 2 and 3.
+# scripts/make_humanoid_mjcf.py. Numbers: pybullet_data's humanoid/humanoid.urdf (x 0.25) and DeepMimic's
+# humanoid3d_ctrl.txt, whose gains and torque limits the port repeats in
+# pybullet_envs/deep_mimic/env/humanoid_stable_pd.py.
 name: humanoid
 mjcf: assets/characters/humanoid.xml  # relative to the project root
 clip_layout: humanoid3d  # DeepMimic 44-column clips (mimic.envs.character.CLIP_LAYOUTS)

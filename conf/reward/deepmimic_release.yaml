@@ -1,5 +1,5 @@
 # Imitation reward of DeepMimic's released code (2018 commit 3ca04d3, humanoid3d), which its pybullet port
-# follows; see /work/shared/notes/deepmimic_data.md section 3. Weights are divided by their sum (here 1.0).
+# follows (pybullet_envs/deep_mimic/env/humanoid_stable_pd.py). Weights are divided by their sum (here 1.0).
 # Differences from that code, on purpose: the root rotation difference is the shortest arc (the port treats
 # q and -q as 2 pi apart), and the reference velocities are the motion's (the port's read back as 0).
 terms:
