@@ -207,6 +207,16 @@ def _check_section(node: Mapping, schema: type, prefix: str, problems: list[str]
             problems.append(f"{prefix}{name}={_plain(value)!r} is not allowed: {why}")
 
 
+def compose_config(*overrides: str) -> DictConfig:
+    """``conf/config.yaml`` composed with ``overrides``, outside a Hydra app (scripts, tests)."""
+    from hydra import compose, initialize_config_dir
+
+    from mimic import CONF_DIR
+
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        return compose("config", overrides=list(overrides))
+
+
 def validate_config(cfg) -> None:
     """Raise :class:`ConfigError` naming every key of ``cfg`` (a composed config) whose value its field does not
     allow, and every key the schema does not have (e.g. added with ``+env.num_env=3``). The free-form sections

@@ -18,13 +18,9 @@ from mimic.envs.sim import bare_stepping_rate
 
 
 def compose(device: str, extra: list[str]):
-    from hydra import compose as hcompose, initialize_config_dir
+    from mimic.config import compose_config
 
-    import mimic.config  # noqa: F401
-    from mimic import CONF_DIR
-
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return hcompose("config", overrides=[f"env.device={device}", *extra])
+    return compose_config(f"env.device={device}", *extra)
 
 
 def env_rate(env, steps: int, sync) -> float:

@@ -23,10 +23,9 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hydra import compose, initialize_config_dir  # noqa: E402
 
-import mimic.config  # noqa: E402,F401  (registers the schema)
-from mimic import CONF_DIR, PROJECT_ROOT  # noqa: E402
+from mimic.config import compose_config  # noqa: E402
+from mimic import PROJECT_ROOT  # noqa: E402
 from mimic.algos.checkpoint import capture_rng, restore_rng  # noqa: E402
 from mimic.algos.distributed import init_distributed  # noqa: E402
 from mimic.algos.evaluate import training_episode_length  # noqa: E402
@@ -60,8 +59,7 @@ def main(argv=None) -> None:
         overrides.append(f"env.num_envs={args.num_envs}")
     if args.steps_per_env is not None:
         overrides.append(f"train.steps_per_env={args.steps_per_env}")
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("config", overrides=overrides + list(args.overrides))
+    cfg = compose_config(*overrides, *args.overrides)
     ctx = init_distributed(cfg.env.device)
     cfg.env.device = ctx.device
 

@@ -21,10 +21,8 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hydra import compose, initialize_config_dir  # noqa: E402
 
-import mimic.config  # noqa: E402,F401  (registers the schema)
-from mimic import CONF_DIR  # noqa: E402
+from mimic.config import compose_config  # noqa: E402
 from mimic.envs.factory import make_env  # noqa: E402
 
 
@@ -63,9 +61,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. character=trex skill=walk")
     args = parser.parse_args()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        # The policies below are absolute actions (PD targets), so the residual action is off.
-        cfg = compose("config", overrides=list(args.overrides) + ["env.residual_action=false"])
+    # The policies below are absolute actions (PD targets), so the residual action is off.
+    cfg = compose_config(*args.overrides, "env.residual_action=false")
     env = make_env(cfg, num_envs=args.num_envs)
     print(f"{cfg.character.name} {cfg.skill.name}: {args.num_envs} envs x {args.steps} steps, "
           f"RSI {cfg.env.rsi}, ET {cfg.env.et}")

@@ -96,17 +96,6 @@ def trained_seconds(run_dir: Path) -> float:
         return 0.0
 
 
-def last_row(run_dir: Path) -> dict:
-    path = run_dir / METRICS_FILE
-    if not path.exists():
-        return {}
-    try:
-        rows = read_metrics(path)
-    except (OSError, ValueError):  # being rewritten right now
-        return {}
-    return rows[-1] if rows else {}
-
-
 def cmd_train(args, common: list[str]) -> int:
     root = Path(args.root)
     root.mkdir(parents=True, exist_ok=True)
@@ -153,10 +142,11 @@ def cmd_train(args, common: list[str]) -> int:
 
 
 def progress_line(name: str, run_dir: Path) -> str:
-    row = last_row(run_dir)
-    if not row:
+    rows = _rows(run_dir)
+    if not rows:
         return f"{name:>18}: no metrics yet"
-    nr = [r.get("eval_nr") for r in _rows(run_dir) if not math.isnan(r.get("eval_nr", math.nan))]
+    row = rows[-1]
+    nr = [r.get("eval_nr") for r in rows if not math.isnan(r.get("eval_nr", math.nan))]
     return (f"{name:>18}: it {int(row['iteration'])} samples {row['samples'] / 1e6:.1f}M wall {row['wall_s']:.0f}s "
             f"{row['samples_per_s']:.0f}/s reward {row['reward_mean']:.3f} ep_len {row['episode_length_mean']:.1f} "
             f"NR last {nr[-1] if nr else math.nan:.3f} best {max(nr) if nr else math.nan:.3f}")

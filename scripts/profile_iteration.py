@@ -24,10 +24,8 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hydra import compose, initialize_config_dir  # noqa: E402
 
-import mimic.config  # noqa: E402,F401  (registers the schema)
-from mimic import CONF_DIR  # noqa: E402
+from mimic.config import compose_config  # noqa: E402
 from mimic.algos.trainer import Trainer  # noqa: E402
 
 
@@ -75,8 +73,7 @@ def main(argv=None) -> None:
         overrides.append(f"env.num_envs={args.num_envs}")
     if args.steps_per_env is not None:
         overrides.append(f"train.steps_per_env={args.steps_per_env}")
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("config", overrides=overrides + list(args.overrides))
+    cfg = compose_config(*overrides, *args.overrides)
     from mimic.envs.factory import make_env
 
     t_build = time.perf_counter()

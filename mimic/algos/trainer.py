@@ -412,18 +412,13 @@ class Trainer:
         last: dict = {}
         last_nr = math.nan
         reason = self._should_stop()
-        if reason is not None and reason != "interrupted":
-            bar.close()
-            if previous_handler is not None:
-                signal.signal(signal.SIGINT, previous_handler)
-            if self.logger is not None:
-                self.logger.close()
-            raise BudgetReached(budget_reached_message(reason, t, self.iteration, self.samples, self.wall_time))
         every_s = t.get("checkpoint_every_s")
-        self._say(("budgets (totals over the whole run, not extra): " if self.resumed_from else "budget: ")
-                  + budget_text(t, self.iteration, self.samples, self.wall_time))
-        self._last_save_clock = time.monotonic()
         try:
+            if reason is not None and reason != "interrupted":
+                raise BudgetReached(budget_reached_message(reason, t, self.iteration, self.samples, self.wall_time))
+            self._say(("budgets (totals over the whole run, not extra): " if self.resumed_from else "budget: ")
+                      + budget_text(t, self.iteration, self.samples, self.wall_time))
+            self._last_save_clock = time.monotonic()
             if reason is None and float(self.normalizer.count) == 0:
                 self._say(f"collecting one batch ({per_iteration} samples) to fill the observation normaliser ...")
                 self._guarded(self.warm_up_normalizer)

@@ -261,7 +261,7 @@ class MimicEnv(EnvBase):
         # The reference pose at the end of this step: the one the observation's reference action showed.
         ref = self._reference_ahead()
         if self.settings.residual_action:
-            action = action + self.action_map.targets_to_action(ref.joint_q[:, 7:])
+            action = action + self._action_of(ref.joint_q)
         action = action.clamp(-1.0, 1.0)
         self.sim.set_targets(self.action_map.action_to_targets(action))
         self.sim.step()
@@ -320,7 +320,7 @@ class MimicEnv(EnvBase):
         # [paper state | reference action | task goal]: the goal stays last, where task-specific encoders find it.
         parts = [mimic_observation(sub, phase)]
         if self.settings.reference_action_obs:
-            parts.append(self.action_map.targets_to_action(self._reference_ahead().joint_q[rows, 7:]))
+            parts.append(self._action_of(self._reference_ahead().joint_q[rows]))
         if self.task is not None:
             parts.append(self.task.observe(state)[rows])
         obs = torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]
@@ -332,5 +332,8 @@ class MimicEnv(EnvBase):
 
     def reference_action(self, times: torch.Tensor) -> torch.Tensor:
         """[N, A] normalized action whose PD targets are the reference pose of every env's clip at ``times``."""
-        ref = self.library.sample(self.clip_ids, times)
-        return self.action_map.targets_to_action(ref.joint_q[:, 7:])
+        return self._action_of(self.library.sample(self.clip_ids, times).joint_q)
+
+    def _action_of(self, joint_q: torch.Tensor) -> torch.Tensor:
+        """[N, A] normalized action whose PD targets are the joints of the poses ``joint_q`` (root dropped)."""
+        return self.action_map.targets_to_action(joint_q[:, 7:])
