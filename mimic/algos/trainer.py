@@ -406,7 +406,9 @@ class Trainer:
         if threading.current_thread() is threading.main_thread():
             previous_handler = signal.signal(signal.SIGINT, self._on_sigint)
         per_iteration = self.ctx.world_size * self.num_envs * self.steps_per_env
-        total = t.max_samples or (t.max_iterations * per_iteration if t.max_iterations else None)
+        # An empty normaliser costs one batch first (warm_up_normalizer), counted in the samples.
+        warm_up = per_iteration if float(self.normalizer.count) == 0 else 0
+        total = t.max_samples or (t.max_iterations * per_iteration + warm_up if t.max_iterations else None)
         bar = tqdm(total=total, initial=self.samples, unit="samples", unit_scale=True, disable=not self.progress,
                    dynamic_ncols=True)
         last: dict = {}
