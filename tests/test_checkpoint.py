@@ -22,7 +22,7 @@ from mimic.algos.checkpoint import (
 from mimic.algos.logger import read_metrics
 from mimic.algos.networks import build_actor_critic
 from mimic.algos.trainer import TIME_METRICS, Trainer
-from tests.test_ppo import small_cfg, toy_cfg
+from tests.test_ppo import press_ctrl_c_after, small_cfg, toy_cfg
 from tests.toy_env import ToyTrackingEnv, make_toy_env
 
 
@@ -196,15 +196,7 @@ def test_env_without_resume_protocol_resumes_with_warning(tmp_path):
 def test_sigint_saves_and_exits_cleanly(tmp_path):
     trainer = Trainer(toy_cfg(tmp_path, max_iterations=50, checkpoint_every=0, eval_every=0), make_toy_env,
                       progress=False)
-    step = trainer.train_iteration
-
-    def interrupting_iteration():
-        metrics = step()
-        if trainer.iteration == 2:
-            os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C during iteration 2
-        return metrics
-
-    trainer.train_iteration = interrupting_iteration
+    press_ctrl_c_after(trainer, 2)  # Ctrl-C during iteration 2
     before = signal.getsignal(signal.SIGINT)
     result = trainer.run()
     trainer.close()

@@ -1,6 +1,8 @@
 """PPO learner: normaliser, networks, clipped loss, GAE / TD(lambda) vs hand loops, trainer on the toy env."""
 
 import math
+import os
+import signal
 
 import pytest
 import torch
@@ -303,6 +305,20 @@ def toy_cfg(tmp_path, **train):
     for key, value in train.items():
         cfg.train[key] = value
     return cfg
+
+
+def press_ctrl_c_after(trainer: Trainer, iteration: int, presses: int = 1) -> None:
+    """Make ``trainer`` receive ``presses`` SIGINTs right after its iteration ``iteration``."""
+    step = trainer.train_iteration
+
+    def interrupting_iteration():
+        metrics = step()
+        if trainer.iteration == iteration:
+            for _ in range(presses):
+                os.kill(os.getpid(), signal.SIGINT)
+        return metrics
+
+    trainer.train_iteration = interrupting_iteration
 
 
 def test_trainer_writes_csv_tensorboard_and_checkpoints(tmp_path):

@@ -45,7 +45,7 @@ from mimic.algos.trainer import Trainer
 from mimic.cli import one_line_errors, remove_empty_run_dir
 from mimic.config import RESUME_SAFE_KEYS, config_for_resume, validate_config
 from mimic.errors import Aborted, BudgetReached, ConfigError, NonFiniteError
-from tests.test_ppo import small_cfg, toy_cfg
+from tests.test_ppo import press_ctrl_c_after, small_cfg, toy_cfg
 from tests.toy_env import ToyTrackingEnv, make_toy_env
 
 
@@ -354,16 +354,7 @@ def test_checkpoints_by_wall_clock(tmp_path):
 def test_second_ctrl_c_aborts_naming_the_last_checkpoint(tmp_path):
     trainer = Trainer(toy_cfg(tmp_path, max_iterations=50, checkpoint_every=1, eval_every=0), make_toy_env,
                       progress=False)
-    step = trainer.train_iteration
-
-    def interrupting_iteration():
-        metrics = step()
-        if trainer.iteration == 2:
-            os.kill(os.getpid(), signal.SIGINT)
-            os.kill(os.getpid(), signal.SIGINT)
-        return metrics
-
-    trainer.train_iteration = interrupting_iteration
+    press_ctrl_c_after(trainer, 2, presses=2)
     with pytest.raises(Aborted, match=r"second Ctrl-C.*without saving iteration 2.*ckpt_00000001.pt"):
         trainer.run()
     trainer.close()
