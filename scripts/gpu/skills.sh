@@ -3,7 +3,8 @@
 # supervisor started in its own session (setsid) so it outlives the call that started it; later calls only watch.
 # A run whose directory holds checkpoints resumes. The old code's walk (carried as .old/, a `git archive` of the
 # commit before the trust-region fix) trains beside them for the before/after curve.
-# usage: skills.sh SECONDS   (training seconds per run; env: ROOT, default /tmp/skills; SET=small: 5 runs + the old walk)
+# usage: skills.sh SECONDS   (training seconds per run; env: ROOT, default /tmp/skills; SET=small: 5 runs + the old
+# walk; SET=core: the paper's headline clips, 8 runs + the old walk, so each gets ~1/9 of the GPU, not ~1/18)
 S=$1; ROOT=${ROOT:-/tmp/skills}
 mkdir -p $ROOT
 common="train.eval_every=25 train.log_every=25"
@@ -14,6 +15,12 @@ if [ "${SET:-all}" = small ]; then
     --run "walk $S env.num_envs=$big" --run "walk_kl01 $S skill=walk algo.desired_kl=0.1 env.num_envs=$big" \
     --run "backflip $S env.num_envs=$big" --run "backflip_no_rsi $S skill=backflip env.rsi=false env.num_envs=$big" \
     --run "run $S env.num_envs=$big" -- $common > $ROOT/supervisor.log 2>&1 < /dev/null &
+elif [ "${SET:-all}" = core ]; then
+  OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
+    --run "walk $S env.num_envs=$big" --run "run $S env.num_envs=$big" --run "spinkick $S env.num_envs=$big" \
+    --run "backflip $S env.num_envs=$big" --run "backflip_no_rsi $S skill=backflip env.rsi=false env.num_envs=$big" \
+    --run "cartwheel $S env.num_envs=$big" --run "crawl $S env.num_envs=$big" \
+    --run "getup_faceup $S env.num_envs=$big" -- $common > $ROOT/supervisor.log 2>&1 < /dev/null &
 else
 OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
   --run "walk $S env.num_envs=$big" --run "walk_kl01 $S skill=walk algo.desired_kl=0.1 env.num_envs=$big" --run "run $S env.num_envs=$big" --run "spinkick $S env.num_envs=$big" \
