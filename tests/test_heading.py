@@ -14,8 +14,10 @@ HZ = 30.0
 
 
 def make_task(n=4, **overrides):
+    """The paper's reward on the root's velocity unless overridden (the hand values below are written for it)."""
     params = dict(speed_min=1.0, speed_max=1.0, change_interval_min_s=2.0, change_interval_max_s=8.0,
-                  max_turn_deg=90.0, reset_heading_range_deg=15.0, reward_scale=2.5)
+                  max_turn_deg=90.0, reset_heading_range_deg=15.0, reward_scale=2.5, reward_form="paper",
+                  velocity="root")
     params.update(overrides)
     return HeadingTask(n, "cpu", HZ, **params)
 
@@ -52,6 +54,29 @@ def test_reward_hand_values():
     torch.testing.assert_close(r, expected, atol=1e-6, rtol=1e-6)
 
 
+def test_vector_reward_hand_values_on_the_com_velocity():
+    v_star, theta = 1.1, math.radians(40.0)
+    d = torch.tensor([math.cos(theta), math.sin(theta)])
+    perp = torch.tensor([-d[1], d[0]])
+    ten = math.radians(10.0)
+    off_by_ten = v_star * torch.tensor([math.cos(theta + ten), math.sin(theta + ten)])
+    velocities = torch.stack([v_star * d, 0.5 * v_star * d, 1.3 * perp, 1.8 * v_star * d, off_by_ten])
+    task = make_task(n=5, reward_form="vector", velocity="com")
+    set_goal(task, [40.0] * 5, [v_star] * 5)
+    s = state_with_root_velocity(torch.zeros(5, 2))  # the root stands still: only the COM's velocity counts
+    s.com_vel = torch.cat([velocities, torch.full((5, 1), 3.0)], dim=-1)
+    r = task.reward(s)
+    expected = torch.tensor([
+        1.0,
+        math.exp(-2.5 * (0.5 * v_star) ** 2),
+        math.exp(-2.5 * (1.3**2 + v_star**2)),  # sideways: the whole velocity error
+        math.exp(-2.5 * (0.8 * v_star) ** 2),  # faster than v* costs as slower does
+        math.exp(-2.5 * (2 * v_star * math.sin(ten / 2)) ** 2),  # 10 deg off at v*: chord length
+    ])
+    torch.testing.assert_close(r, expected, atol=1e-6, rtol=1e-6)
+    assert float(r[4]) < 0.93  # a 10 deg error is worth turning for
+
+
 def test_reward_ignores_vertical_velocity_and_uses_scale():
     vel = torch.tensor([[0.0, 0.3, 5.0], [0.0, 0.3, -5.0]])
     r = heading_reward(vel, torch.full((2,), math.pi / 2), torch.full((2,), 1.0), scale=4.0)
@@ -76,11 +101,14 @@ def test_goal_observation_reward_and_metrics_invariant_to_scene_yaw():
     task = make_task(n=6, speed_min=0.8, speed_max=1.2)
     s = random_state(humanoid_layout(), n=6, seed=3)
     task.reset(torch.arange(6), s, torch.Generator().manual_seed(1))
-    before = (task.observe(s), task.reward(s), task.metrics(s))
+    def metrics(state):
+        return planar_heading_metrics(state.root_lin_vel, state.root_rot, task.target_angle)
+
+    before = (task.observe(s), task.reward(s), metrics(s))
     psi = 2.3
     turned = move_whole_character(s, axis_angle([0, 0, 1], psi), torch.tensor([4.0, -2.0, 0.0]))
     task.target_angle = task.target_angle + psi
-    after = (task.observe(turned), task.reward(turned), task.metrics(turned))
+    after = (task.observe(turned), task.reward(turned), metrics(turned))
     torch.testing.assert_close(after[0], before[0], atol=1e-5, rtol=0)
     torch.testing.assert_close(after[1], before[1], atol=1e-5, rtol=0)
     for key in before[2]:
@@ -89,30 +117,57 @@ def test_goal_observation_reward_and_metrics_invariant_to_scene_yaw():
 
 # ---------------------------------------------------------------------------------------------- metrics
 def test_metrics_hand_values():
-    task = make_task(n=4)
-    set_goal(task, [10.0] * 4, [1.0] * 4)
+    target = torch.deg2rad(torch.full((4,), 10.0))
     speed = 0.8
     angles = torch.deg2rad(torch.tensor([10.0 + 45.0, 10.0 - 30.0, 10.0 + 180.0, 10.0]))
     vel = speed * torch.stack([torch.cos(angles), torch.sin(angles)], -1)
     vel[3] = 0.0  # standing: the error falls back to the facing direction
     s = state_with_root_velocity(vel)
     s.root_rot[3] = axis_angle([0, 0, 1], math.radians(-60.0))
-    m = task.metrics(s)
+    m = planar_heading_metrics(vel, s.root_rot, target)
     assert set(m) == set(HeadingTask.metric_names)
     torch.testing.assert_close(m["heading_error_deg"], torch.tensor([45.0, 30.0, 180.0, 70.0]), atol=1e-3, rtol=0)
     c45, c30 = math.cos(math.radians(45)), math.cos(math.radians(30))
     torch.testing.assert_close(m["speed"], torch.tensor([speed * c45, speed * c30, -speed, 0.0]), atol=1e-5, rtol=0)
 
 
-def test_metrics_function_matches_task_method():
-    s = random_state(humanoid_layout(), n=5, seed=7)
-    task = make_task(n=5)
-    task.reset(torch.arange(5), s, torch.Generator().manual_seed(0))
-    direct = planar_heading_metrics(s.root_lin_vel, s.root_rot, task.target_angle)
-    for key, value in task.metrics(s).items():
-        assert value.shape == (5,) and value.is_floating_point()
-        torch.testing.assert_close(value, direct[key])
-        assert bool(torch.isfinite(value).all())
+def test_task_metrics_use_the_mean_velocity_of_the_window_once_settled():
+    # Two envs walk at 1 m/s along +x while swaying +-0.3 m/s sideways (instantaneously up to 17 deg off their
+    # path); d* is +x for env 0 and 20 deg off for env 1. The window's mean velocity sees the path, not the sway.
+    task = make_task(n=2, change_interval_min_s=100.0, change_interval_max_s=100.0, metric_window_s=0.5,
+                     metric_settle_s=1.0)
+    s = state_with_root_velocity(torch.zeros(2, 2))
+    task.reset(torch.arange(2), s, torch.Generator().manual_seed(0))
+    set_goal(task, [0.0, 20.0], [1.0, 1.0])
+    rng = torch.Generator().manual_seed(1)
+    dt, period = 1.0 / HZ, 0.5  # the sway's period is the window: it averages out exactly
+    for k in range(45):
+        t = (k + 1) * dt
+        sway = 0.3 * period / (2 * math.pi) * (1 - math.cos(2 * math.pi * t / period))
+        s.com_pos = torch.tensor([[t, sway, 0.9], [t, sway, 0.9]])
+        task.step(s, rng)
+        m = task.metrics(s)
+        if k + 1 < 30:  # less than metric_settle_s since the reset
+            assert bool(torch.isnan(m["heading_error_deg"]).all()) and bool(torch.isnan(m["speed"]).all())
+        else:
+            torch.testing.assert_close(m["heading_error_deg"], torch.tensor([0.0, 20.0]), atol=1e-3, rtol=0)
+            torch.testing.assert_close(m["speed"], torch.tensor([1.0, math.cos(math.radians(20.0))]), atol=1e-5,
+                                       rtol=0)
+
+
+def test_task_metrics_are_nan_again_right_after_a_direction_change():
+    task = make_task(n=1, change_interval_min_s=1.5, change_interval_max_s=1.5, metric_window_s=0.5,
+                     metric_settle_s=1.0)
+    s = state_with_root_velocity(torch.zeros(1, 2))
+    task.reset(torch.arange(1), s, torch.Generator().manual_seed(0))
+    rng = torch.Generator().manual_seed(1)
+    valid = []
+    for k in range(100):
+        s.com_pos = torch.tensor([[(k + 1) / HZ, 0.0, 0.9]])
+        task.step(s, rng)
+        valid.append(bool(torch.isfinite(task.metrics(s)["speed"]).all()))
+    # changes at steps 45 and 90; valid from 30 steps after the reset and after each change
+    assert [k + 1 for k, v in enumerate(valid) if v] == [*range(30, 45), *range(75, 90)]
 
 
 # ---------------------------------------------------------------------------------------------- dynamics
@@ -209,6 +264,12 @@ def test_bad_parameters_are_rejected():
         make_task(change_interval_min_s=0.0)
     with pytest.raises(ValueError, match="missing keys"):
         HeadingTask.from_config({"name": "heading", "speed_min": 1.0}, None, None)
+    with pytest.raises(ValueError, match="reward_form"):
+        make_task(reward_form="cosine")
+    with pytest.raises(ValueError, match="velocity"):
+        make_task(velocity="pelvis")
+    with pytest.raises(ValueError, match="metric_window_s"):
+        make_task(metric_window_s=2.0, metric_settle_s=1.0)
 
 
 # ---------------------------------------------------------------------------------------------- in the env
@@ -229,7 +290,9 @@ def test_env_with_heading_task(heading_env):
     assert td["observation"].shape == (4, 197 + 36 + 3)  # paper state, reference action, goal last
     goal = td["observation"][:, -3:]
     torch.testing.assert_close(goal[:, :2].norm(dim=-1), torch.ones(4))
-    assert float(goal[:, 2].min()) >= 0.9 and float(goal[:, 2].max()) <= 1.1
+    clip_speed = float(env.library.mean_planar_speed.mean())  # speed_reference: clip
+    assert 0.9 < clip_speed < 1.1
+    assert float(goal[:, 2].min()) >= 0.9 * clip_speed - 1e-5 and float(goal[:, 2].max()) <= 1.1 * clip_speed + 1e-5
     # At reset d* is within 15 deg of the reference heading, which the character starts in.
     assert float(goal[:, 0].min()) >= math.cos(math.radians(15.0)) - 1e-5
     gen = torch.Generator().manual_seed(0)

@@ -18,9 +18,14 @@ task:
   imitation_weight: 0.7  # w_I (paper)
   task_weight: 0.3  # w_G (paper)
   reward_scale: 2.5  # paper
-  # v* is drawn uniformly in [speed_min, speed_max] m/s at reset and at every direction change.
-  # Measured mean root speeds of the humanoid clips: walk 0.99 m/s, walker/0walk_forward 0.99, turn_left0/1 1.00/0.89,
-  # turn_right0/1 0.79/0.85: the range brackets the straight walk so imitation and task do not pull apart.
+  # r_G's form: vector = exp(-reward_scale |v - v* d*|^2) (default; turning the last degrees pays), paper =
+  # exp(-reward_scale max(0, v* - v . d*)^2). velocity: com (the paper's) or root.
+  reward_form: vector
+  velocity: com
+  # v* is drawn uniformly in [speed_min, speed_max] at reset and at every direction change; speed_reference: clip
+  # makes them fractions of the skill's clips' mean ground speed (humanoid walk 0.98 m/s, T-Rex 0.70, dragon
+  # 0.60), absolute makes them m/s.
+  speed_reference: clip
   speed_min: 0.9
   speed_max: 1.1
   # d* holds for a uniform time in [min, max] s per env, then turns by a uniform angle in +-max_turn_deg
@@ -30,6 +35,9 @@ task:
   max_turn_deg: 90.0
   # At reset d* = reference root heading + uniform(+-reset_heading_range_deg): the clip and the goal agree at first.
   reset_heading_range_deg: 15.0
+  # Evaluation metrics use the COM's mean velocity over metric_window_s, from metric_settle_s after each change.
+  metric_window_s: 1.0
+  metric_settle_s: 1.0
 
 # After reward/ in conf/config.yaml's defaults, so these win over the reward config's frames.
 reward:

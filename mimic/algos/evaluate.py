@@ -38,6 +38,7 @@ def _play_first_episodes(policy, env: EnvBase, horizon: int, exploration: Explor
     length = torch.zeros(n, device=device)
     terminated = torch.zeros(n, dtype=torch.bool, device=device)
     info_sums: dict[str, torch.Tensor] = {}
+    info_counts: dict[str, torch.Tensor] = {}  # steps with a finite value (a task marks unsettled steps NaN)
     with set_exploration_type(exploration):
         td = env.reset()
         for _ in range(horizon):
@@ -48,14 +49,17 @@ def _play_first_episodes(policy, env: EnvBase, horizon: int, exploration: Explor
             total += step["reward"].reshape(n) * weight
             length += weight
             for key in _info_keys(step, n):
-                info_sums[key] = info_sums.get(key, torch.zeros(n, device=device)) + step[key].reshape(n) * weight
+                value = step[key].reshape(n)
+                counted = alive & torch.isfinite(value)
+                info_sums[key] = info_sums.get(key, torch.zeros(n, device=device)) + torch.where(counted, value, 0.0)
+                info_counts[key] = info_counts.get(key, torch.zeros(n, device=device)) + counted.float()
             done = step["done"].reshape(n)
             terminated |= alive & step["terminated"].reshape(n)
             alive &= ~done
             if not bool(alive.any()):
                 break
             td = next_td
-    return total, length, terminated, info_sums
+    return total, length, terminated, {key: (info_sums[key], info_counts[key]) for key in info_sums}
 
 
 def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: float | None = None) -> dict:
@@ -64,7 +68,7 @@ def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: 
     Returns ``nr`` (mean normalised return), ``episode_length`` (mean steps until the first done, ``horizon`` if
     none), ``return`` (mean undiscounted return), ``terminated_fraction`` (episodes that ended terminated), and
     ``<key>`` for every scalar float the env writes per step besides the standard keys (averaged over each
-    episode's steps, then over episodes).
+    episode's steps where it is finite, then over the episodes that have such a step; NaN if none has).
     """
     horizon = int(env.eval_horizon_steps if horizon is None else horizon)
     max_step_reward = float(env.max_step_reward if max_step_reward is None else max_step_reward)
@@ -75,8 +79,9 @@ def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: 
         "episode_length": float(length.mean()),
         "terminated_fraction": float(terminated.float().mean()),
     }
-    for key, value in info_sums.items():
-        metrics[key] = float((value / length.clamp_min(1)).mean())
+    for key, (value, count) in info_sums.items():
+        has = count > 0
+        metrics[key] = float((value[has] / count[has]).mean()) if bool(has.any()) else float("nan")
     return metrics
 
 

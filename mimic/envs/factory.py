@@ -89,7 +89,7 @@ def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: 
         seed=int(seed if seed is not None else cfg.get("seed", 0)),
     )
     task_cfg = _plain(cfg.get("task")) or {"name": "none"}
-    task = make_task(task_cfg, character, settings)
+    task = make_task(task_cfg, character, settings, library)
     weights = (float(task_cfg.get("imitation_weight", 0.7)), float(task_cfg.get("task_weight", 0.3)))
     return MimicEnv(character, library, _plain(cfg["reward"]), settings, task=task, task_weights=weights,
                     fall_contact_body_ids=fall_contact_body_ids)

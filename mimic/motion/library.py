@@ -366,6 +366,8 @@ class MotionLibrary:
         # Only the translation is carried: mocap loops rarely end at exactly the first frame's heading (walk is
         # 0.12 rad off), and compounding that yaw would curve a straight walk.
         cycle_shift = q[last, 0:2] - q[first, 0:2]
+        # [C] m/s: how far the root gets over the ground per second of the clip (a heading task's natural speed).
+        self.mean_planar_speed = (cycle_shift.norm(dim=-1) / self.durations.cpu()).to(self.device)
         shift = torch.zeros(len(clips), nb + 1, 3, **f64)
         shift[:, :, 0:2] = cycle_shift[:, None]
         shift = F.pad(shift.flatten(1), (0, width - 3 * (nb + 1)))

@@ -9,14 +9,14 @@ from typing import Any
 from mimic.envs.tasks.base import Task
 from mimic.envs.tasks.heading import HeadingTask
 
-# name -> constructor(cfg, character, settings)
+# name -> constructor(cfg, character, settings, library)
 _TASKS: dict[str, Any] = {"heading": HeadingTask.from_config}
 
 
-def make_task(cfg: Mapping[str, Any], character, settings) -> Task | None:
+def make_task(cfg: Mapping[str, Any], character, settings, library=None) -> Task | None:
     name = cfg.get("name", "none")
     if name == "none":
         return None
     if name not in _TASKS:
         raise ValueError(f"task.name: unknown task '{name}' (known: {sorted(['none', *_TASKS])})")
-    return _TASKS[name](cfg, character, settings)
+    return _TASKS[name](cfg, character, settings, library)

@@ -1,8 +1,17 @@
 """Target heading (DeepMimic sec. 9): move along a desired ground direction d* at a target speed v*.
 
-Task reward  r_G = exp(-scale * max(0, v* - v . d*)^2), with v the root's planar (xy) COM velocity in the world
-frame: falling short of v* along d* is penalized, going faster is not.
+Task reward, with v the planar (xy) velocity of the character's centre of mass (the paper's) or of its root:
+- ``paper``:  r_G = exp(-scale * max(0, v* - v . d*)^2): falling short of v* along d* is penalized; going faster,
+  or sideways, is not. At v = v* a heading error of 20 deg still scores 0.999, so a policy gains almost nothing
+  by turning the last 20-30 deg (the cause of the creatures' 17-25 deg errors, benchmarks/GPU.md).
+- ``vector``: r_G = exp(-scale * |v - v* d*|^2): the whole velocity error, so a heading error of 10 deg at v* =
+  1 m/s costs 7% of r_G and 20 deg 26%, and going faster than v* costs as much as going slower.
 Goal observation (3): [cos, sin] of d*'s angle relative to the character's heading, then v*.
+
+Metrics (evaluation): the heading error and the speed along d* of the COM's mean velocity over the last
+``metric_window_s``, only from ``metric_settle_s`` after each reset or direction change (NaN before, which the
+evaluation skips): a gait sways from side to side within a stride (the T-Rex root's instantaneous velocity is
+8 deg off its path on average when it walks straight), and a turn takes time.
 
 Goal dynamics, per env and batched: at reset d* starts at the reference root's heading plus a uniform offset in
 +-``reset_heading_range``, so the clip and the task agree at first; then, after a hold time drawn uniformly in
@@ -39,12 +48,22 @@ def _wrap(angle: torch.Tensor) -> torch.Tensor:
     return torch.atan2(torch.sin(angle), torch.cos(angle))
 
 
-def heading_reward(root_lin_vel: torch.Tensor, target_angle: torch.Tensor, target_speed: torch.Tensor,
-                   scale: float = 2.5) -> torch.Tensor:
-    """[N] r_G = exp(-scale * max(0, v* - v_xy . d*)^2) for world velocities [N, 3] and world yaw angles [N]."""
-    along = (root_lin_vel[:, :2] * _direction(target_angle).to(root_lin_vel.dtype)).sum(-1)
-    shortfall = (target_speed.to(along.dtype) - along).clamp_min(0.0)
-    return torch.exp(-scale * shortfall.square())
+REWARD_FORMS = ("paper", "vector")
+VELOCITIES = ("com", "root")
+
+
+def heading_reward(velocity: torch.Tensor, target_angle: torch.Tensor, target_speed: torch.Tensor,
+                   scale: float = 2.5, form: str = "paper") -> torch.Tensor:
+    """[N] r_G for world velocities [N, 3] (only xy counts) and world yaw angles [N]: ``paper``
+    exp(-scale * max(0, v* - v_xy . d*)^2), ``vector`` exp(-scale * |v_xy - v* d*|^2)."""
+    d = _direction(target_angle).to(velocity.dtype)
+    v_star = target_speed.to(velocity.dtype)
+    if form == "paper":
+        shortfall = (v_star - (velocity[:, :2] * d).sum(-1)).clamp_min(0.0)
+        return torch.exp(-scale * shortfall.square())
+    if form == "vector":
+        return torch.exp(-scale * (velocity[:, :2] - v_star[:, None] * d).square().sum(-1))
+    raise ValueError(f"task.reward_form must be one of {list(REWARD_FORMS)}, got {form!r}")
 
 
 def heading_goal_observation(root_rot: torch.Tensor, target_angle: torch.Tensor,
@@ -54,12 +73,12 @@ def heading_goal_observation(root_rot: torch.Tensor, target_angle: torch.Tensor,
     return torch.cat([_direction(relative), target_speed.to(root_rot.dtype).unsqueeze(-1)], dim=-1)
 
 
-def planar_heading_metrics(root_lin_vel: torch.Tensor, root_rot: torch.Tensor,
+def planar_heading_metrics(velocity: torch.Tensor, root_rot: torch.Tensor,
                            target_angle: torch.Tensor) -> dict[str, torch.Tensor]:
-    """``heading_error_deg`` [N]: unsigned angle in [0, 180] between the planar velocity and d* (the facing
-    direction stands in for a character with no planar velocity); ``speed`` [N]: planar velocity along d*, m/s
-    (negative when moving away from d*)."""
-    v = root_lin_vel[:, :2]
+    """``heading_error_deg`` [N]: unsigned angle in [0, 180] between the planar velocity ([N, 2] or [N, 3], xy
+    used) and d* (the facing direction stands in for a character with no planar velocity); ``speed`` [N]: planar
+    velocity along d*, m/s (negative when moving away from d*)."""
+    v = velocity[:, :2]
     d = _direction(target_angle).to(v.dtype)
     along = (v * d).sum(-1)
     across = v[:, 0] * d[:, 1] - v[:, 1] * d[:, 0]
@@ -77,7 +96,9 @@ class HeadingTask:
 
     def __init__(self, num_envs: int, device: str | torch.device, policy_hz: float, *, speed_min: float,
                  speed_max: float, change_interval_min_s: float, change_interval_max_s: float,
-                 max_turn_deg: float, reset_heading_range_deg: float, reward_scale: float = 2.5):
+                 max_turn_deg: float, reset_heading_range_deg: float, reward_scale: float = 2.5,
+                 reward_form: str = "paper", velocity: str = "com", metric_window_s: float = 1.0,
+                 metric_settle_s: float = 1.0):
         if not 0.0 <= speed_min <= speed_max:
             raise ValueError(f"task: need 0 <= speed_min <= speed_max, got {speed_min}, {speed_max}")
         if not 0.0 < change_interval_min_s <= change_interval_max_s:
@@ -85,6 +106,13 @@ class HeadingTask:
                              f"{change_interval_min_s}, {change_interval_max_s}")
         if max_turn_deg < 0.0 or reset_heading_range_deg < 0.0 or reward_scale <= 0.0:
             raise ValueError("task: max_turn_deg and reset_heading_range_deg must be >= 0, reward_scale > 0")
+        if reward_form not in REWARD_FORMS:
+            raise ValueError(f"task.reward_form must be one of {list(REWARD_FORMS)}, got {reward_form!r}")
+        if velocity not in VELOCITIES:
+            raise ValueError(f"task.velocity must be one of {list(VELOCITIES)}, got {velocity!r}")
+        if not 0.0 < metric_window_s <= metric_settle_s:
+            raise ValueError("task: need 0 < metric_window_s <= metric_settle_s (the window must not reach back "
+                             f"past a direction change), got {metric_window_s}, {metric_settle_s}")
         self.num_envs, self.device, self.policy_hz = num_envs, torch.device(device), float(policy_hz)
         self.speed_min, self.speed_max = float(speed_min), float(speed_max)
         # Hold times in whole policy steps; at least one so a direction always lasts a step.
@@ -92,21 +120,50 @@ class HeadingTask:
         self.interval_max_steps = max(self.interval_min_steps, int(round(change_interval_max_s * self.policy_hz)))
         self.max_turn = math.radians(max_turn_deg)
         self.reset_range = math.radians(reset_heading_range_deg)
-        self.reward_scale = float(reward_scale)
+        self.reward_scale, self.reward_form, self.velocity = float(reward_scale), reward_form, velocity
+        self.window_steps = max(1, int(round(metric_window_s * self.policy_hz)))
+        self.settle_steps = max(self.window_steps, int(round(metric_settle_s * self.policy_hz)))
 
         self.target_angle = torch.zeros(num_envs, device=self.device)  # world yaw of d*, (-pi, pi]
         self.target_speed = torch.full((num_envs,), self.speed_min, device=self.device)  # v*, m/s
         self.steps_to_change = torch.full((num_envs,), self.interval_max_steps, dtype=torch.long, device=self.device)
+        # For the metrics: steps since the last reset or direction change, and the COM's ground positions of the
+        # last window_steps + 1 steps (a ring, row ``step_count % (window_steps + 1)`` written last).
+        self.steps_since_change = torch.zeros(num_envs, dtype=torch.long, device=self.device)
+        self.com_history = torch.zeros(self.window_steps + 1, num_envs, 2, device=self.device)
+        self.history_step = torch.zeros((), dtype=torch.long, device=self.device)
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], character, settings) -> "HeadingTask":
-        """From ``conf/task/heading.yaml`` and the env's settings (num_envs, device, policy_hz)."""
+    def from_config(cls, cfg: Mapping[str, Any], character, settings, library=None) -> "HeadingTask":
+        """From ``conf/task/heading.yaml`` and the env's settings (num_envs, device, policy_hz). With
+        ``speed_reference: clip`` the speeds are fractions of the skill's clips' mean ground speed (``library``'s
+        ``mean_planar_speed``, averaged over its clips), so a T-Rex (0.7 m/s) is not asked to walk at 1 m/s."""
         keys = ("speed_min", "speed_max", "change_interval_min_s", "change_interval_max_s", "max_turn_deg",
                 "reset_heading_range_deg", "reward_scale")
         missing = [k for k in keys if k not in cfg]
         if missing:
             raise ValueError(f"task heading: missing keys {missing}")
-        return cls(settings.num_envs, settings.device, settings.policy_hz, **{k: float(cfg[k]) for k in keys})
+        params = {k: float(cfg[k]) for k in keys}
+        reference = cfg.get("speed_reference", "absolute")
+        if reference == "clip":
+            if library is None:
+                raise ValueError("task heading: speed_reference=clip needs the motion library")
+            clip_speed = float(library.mean_planar_speed.mean())
+            if clip_speed < 0.05:
+                raise ValueError(f"task heading: speed_reference=clip, but the skill's clips move "
+                                 f"{clip_speed:.3f} m/s over the ground; give speed_min/speed_max in m/s "
+                                 "(task.speed_reference=absolute)")
+            params["speed_min"] *= clip_speed
+            params["speed_max"] *= clip_speed
+        elif reference != "absolute":
+            raise ValueError(f"task.speed_reference must be 'clip' or 'absolute', got {reference!r}")
+        for key in ("reward_form", "velocity"):
+            if key in cfg:
+                params[key] = str(cfg[key])
+        for key in ("metric_window_s", "metric_settle_s"):
+            if key in cfg:
+                params[key] = float(cfg[key])
+        return cls(settings.num_envs, settings.device, settings.policy_hz, **params)
 
     # ------------------------------------------------------------------ sampling
     def _uniform(self, k: int, low: float, high: float, rng: torch.Generator) -> torch.Tensor:
@@ -126,12 +183,17 @@ class HeadingTask:
         self.target_angle[env_ids] = _wrap(start + offset)
         self.target_speed[env_ids] = self._uniform(k, self.speed_min, self.speed_max, rng)
         self.steps_to_change[env_ids] = self._hold_steps(k, rng)
+        self.steps_since_change[env_ids] = 0
+
+    def _velocity(self, state: CharacterState) -> torch.Tensor:
+        return state.com_vel if self.velocity == "com" else state.root_lin_vel
 
     def observe(self, state: CharacterState) -> torch.Tensor:
         return heading_goal_observation(state.root_rot, self.target_angle, self.target_speed)
 
     def reward(self, state: CharacterState) -> torch.Tensor:
-        return heading_reward(state.root_lin_vel, self.target_angle, self.target_speed, self.reward_scale)
+        return heading_reward(self._velocity(state), self.target_angle, self.target_speed, self.reward_scale,
+                              self.reward_form)
 
     def step(self, state: CharacterState, rng: torch.Generator) -> None:
         n = self.num_envs
@@ -141,6 +203,11 @@ class HeadingTask:
         self.target_angle = torch.where(due, turned, self.target_angle)
         self.target_speed = torch.where(due, self._uniform(n, self.speed_min, self.speed_max, rng), self.target_speed)
         self.steps_to_change = torch.where(due, self._hold_steps(n, rng), self.steps_to_change)
+        self.steps_since_change = torch.where(due, torch.zeros_like(self.steps_since_change),
+                                              self.steps_since_change + 1)
+        self.history_step += 1
+        row = self.history_step % self.com_history.shape[0]
+        self.com_history.index_copy_(0, row.reshape(1), state.com_pos[None, :, :2].to(self.com_history.dtype))
 
     _RESUME_KEYS = ("target_angle", "target_speed", "steps_to_change")
 
@@ -157,7 +224,15 @@ class HeadingTask:
                                  f"has {self.num_envs} envs")
         for key in self._RESUME_KEYS:
             setattr(self, key, state[key].to(device=self.device, dtype=getattr(self, key).dtype).clone())
+        # The metrics' window restarts: it would hold positions the checkpoint did not keep.
+        self.steps_since_change = torch.zeros_like(self.steps_since_change)
 
     def metrics(self, state: CharacterState) -> dict[str, torch.Tensor]:
-        """Per-env evaluation numbers, each [N] float: see ``planar_heading_metrics``."""
-        return planar_heading_metrics(state.root_lin_vel, state.root_rot, self.target_angle)
+        """Per-env evaluation numbers, each [N] float: ``planar_heading_metrics`` of the COM's mean velocity over
+        the last ``window_steps``; NaN for envs less than ``settle_steps`` past a reset or direction change."""
+        rows = self.com_history.shape[0]
+        oldest = self.com_history[(self.history_step + 1) % rows]
+        mean_velocity = (state.com_pos[:, :2].to(oldest.dtype) - oldest) * (self.policy_hz / self.window_steps)
+        out = planar_heading_metrics(mean_velocity, state.root_rot, self.target_angle)
+        settled = self.steps_since_change >= self.settle_steps
+        return {key: torch.where(settled, value, torch.full_like(value, float("nan"))) for key, value in out.items()}
