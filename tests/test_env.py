@@ -212,13 +212,17 @@ def test_bad_configs_name_the_key():
 
 
 def test_heading_task_env_specs_and_metrics():
-    env = env_of("task=heading", num_envs=2)
+    env = env_of("task=heading", "env.et=false", num_envs=2)
     check_env_specs(env)
     td = env.reset()
     assert td["observation"].shape == (2, 197 + 36 + 3)
-    td["action"] = env.action_spec.zero()
-    out = env.step(td)["next"]
-    assert out["heading_error_deg"].shape == (2, 1) and bool(torch.isfinite(out["speed"]).all())
+    for step in range(1, 31):
+        td["action"] = env.action_spec.zero()
+        out = env.step(td)["next"]
+        assert out["heading_error_deg"].shape == (2, 1)
+        # NaN (skipped by the evaluation) until 1 s (task.metric_settle_s) after the reset
+        assert bool(torch.isfinite(out["speed"]).all()) == (step >= 30)
+        td = out.clone()
 
 
 def test_training_episode_length_plays_each_env_to_its_end():
