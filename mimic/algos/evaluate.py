@@ -29,8 +29,10 @@ def _info_keys(td: TensorDictBase, num_envs: int) -> list[str]:
 
 @torch.no_grad()
 def _play_first_episodes(policy, env: EnvBase, horizon: int, exploration: ExplorationType):
-    """Step every env until its first ``done`` (or ``horizon`` steps); per env: return, length, terminated and
-    the per-step info sums of that first episode."""
+    """Step every env until its first ``done`` (or ``horizon`` steps); per env: return, length, terminated and,
+    per info key, (sum, count) of its finite values in that first episode, or for the env's
+    ``final_metric_names`` (the value at the episode's last step, 1)."""
+    final_keys = set(getattr(env, "final_metric_names", ()))
     n = int(env.batch_size.numel())
     device = env.device
     alive = torch.ones(n, dtype=torch.bool, device=device)
@@ -50,6 +52,11 @@ def _play_first_episodes(policy, env: EnvBase, horizon: int, exploration: Explor
             length += weight
             for key in _info_keys(step, n):
                 value = step[key].reshape(n)
+                if key in final_keys:
+                    last = info_sums.get(key, torch.zeros(n, device=device))
+                    info_sums[key] = torch.where(alive, value, last)
+                    info_counts[key] = torch.ones(n, device=device)
+                    continue
                 counted = alive & torch.isfinite(value)
                 info_sums[key] = info_sums.get(key, torch.zeros(n, device=device)) + torch.where(counted, value, 0.0)
                 info_counts[key] = info_counts.get(key, torch.zeros(n, device=device)) + counted.float()
@@ -68,7 +75,8 @@ def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: 
     Returns ``nr`` (mean normalised return), ``episode_length`` (mean steps until the first done, ``horizon`` if
     none), ``return`` (mean undiscounted return), ``terminated_fraction`` (episodes that ended terminated), and
     ``<key>`` for every scalar float the env writes per step besides the standard keys (averaged over each
-    episode's steps where it is finite, then over the episodes that have such a step; NaN if none has).
+    episode's steps where it is finite, then over the episodes that have such a step; NaN if none has); the
+    env's ``final_metric_names`` are taken at each episode's last step instead (a hit flag's mean: the hit rate).
     """
     horizon = int(env.eval_horizon_steps if horizon is None else horizon)
     max_step_reward = float(env.max_step_reward if max_step_reward is None else max_step_reward)

@@ -122,6 +122,8 @@ class MimicEnv(EnvBase):
             obs_dim += self.action_map.action_dim
         # Per-step task metrics (e.g. heading error) travel as info keys so evaluation can average them.
         self.metric_names = tuple(getattr(task, "metric_names", ())) if task is not None else ()
+        # ... of which these are read at each episode's end instead of averaged over its steps (e.g. a hit flag).
+        self.final_metric_names = tuple(getattr(task, "final_metric_names", ())) if task is not None else ()
         self.observation_spec = Composite(
             observation=Unbounded((n, obs_dim), device=device),
             fell=Categorical(2, (n, 1), dtype=torch.bool, device=device),

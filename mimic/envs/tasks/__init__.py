@@ -8,9 +8,10 @@ from typing import Any
 
 from mimic.envs.tasks.base import Task
 from mimic.envs.tasks.heading import HeadingTask
+from mimic.envs.tasks.strike import StrikeTask
 
 # name -> constructor(cfg, character, settings, library)
-_TASKS: dict[str, Any] = {"heading": HeadingTask.from_config}
+_TASKS: dict[str, Any] = {"heading": HeadingTask.from_config, "strike": StrikeTask.from_config}
 
 
 def make_task(cfg: Mapping[str, Any], character, settings, library=None) -> Task | None:
