@@ -4,7 +4,8 @@
 # A run whose directory holds checkpoints resumes. The old code's walk (carried as .old/, a `git archive` of the
 # commit before the trust-region fix) trains beside them for the before/after curve.
 # usage: skills.sh SECONDS   (training seconds per run; env: ROOT, default /tmp/skills; SET=small: 5 runs + the old
-# walk; SET=core: the paper's headline clips and two heading runs, 10 runs + the old walk, so each gets ~1/11 of the GPU)
+# walk; SET=core: 7 headline clips and three heading runs (T-Rex before/after the reward change, humanoid), 10 runs
+# + the old walk, so each gets ~1/11 of the GPU)
 S=$1; ROOT=${ROOT:-/tmp/skills}
 mkdir -p $ROOT
 common="train.eval_every=25 train.log_every=25"
@@ -19,9 +20,9 @@ elif [ "${SET:-all}" = core ]; then
   OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
     --run "walk $S env.num_envs=$big" --run "run $S env.num_envs=$big" --run "spinkick $S env.num_envs=$big" \
     --run "backflip $S env.num_envs=$big" --run "backflip_no_rsi $S skill=backflip env.rsi=false env.num_envs=$big" \
-    --run "cartwheel $S env.num_envs=$big" --run "crawl $S env.num_envs=$big" \
-    --run "getup_faceup $S env.num_envs=$big" \
+    --run "cartwheel $S env.num_envs=$big" --run "getup_faceup $S env.num_envs=$big" \
     --run "heading_trex $S character=trex skill=walk task=heading env.num_envs=$big" \
+    --run "heading_trex_paper $S character=trex skill=walk task=heading task.reward_form=paper task.velocity=root task.speed_reference=absolute env.num_envs=$big" \
     --run "heading_humanoid $S skill=walk task=heading env.num_envs=$big" -- $common > $ROOT/supervisor.log 2>&1 < /dev/null &
 else
 OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
