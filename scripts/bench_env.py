@@ -12,9 +12,9 @@ import argparse
 import time
 
 import torch
+from bare_stepping import bare_stepping_rate  # scripts/bare_stepping.py, next to this file
 
 from mimic.envs.factory import make_env
-from mimic.envs.sim import bare_stepping_rate
 
 
 def compose(device: str, extra: list[str]):

@@ -59,7 +59,7 @@ def time_simulator(sim: Simulator, ch, steps: int) -> tuple[float, torch.Tensor]
 def time_raw(sim: Simulator, steps: int) -> float:
     """mj_step on copies of the simulator's MjData (same models, same ctrl), substeps per policy step."""
     copies = []
-    for shard in sim._shards:
+    for shard in sim.backend.shards:
         data = mujoco.MjData(shard.mj_model)
         data.qpos[:], data.qvel[:], data.ctrl[:] = shard.mj_data.qpos, shard.mj_data.qvel, shard.mj_data.ctrl
         copies.append((shard.mj_model, data))
@@ -78,13 +78,13 @@ def breakdown(sim: Simulator, steps: int) -> dict[str, float]:
         t0 = time.perf_counter()
         sim.set_targets(targets)
         parts["set_targets"] += time.perf_counter() - t0
-        for shard in sim._shards:
+        for shard in sim.backend.shards:
             t1 = time.perf_counter()
             shard.physics(sim.substeps, sim.sim_dt)
             t2 = time.perf_counter()
-            shard.solver._update_newton_state(shard.model, shard.state, shard.mj_data, state_prev=shard.state)
+            shard.pull_state()
             t3 = time.perf_counter()
-            shard._read_contacts()
+            shard.read_contacts()
             t4 = time.perf_counter()
             for name, dt in zip(list(parts)[1:4], (t2 - t1, t3 - t2, t4 - t3)):
                 parts[name] += dt

@@ -236,12 +236,14 @@ def test_newton_complaint_check_catches_a_doctored_file(humanoid, capfd, caplog,
 def test_newton_mujoco_solver_keeps_the_collision_bits(humanoid):
     import newton
 
+    from mimic.envs.sim.newton_adapter import mujoco_model
+
     builder = newton.ModelBuilder()
     newton.solvers.SolverMuJoCo.register_custom_attributes(builder)
     builder.add_mjcf(str(humanoid.mjcf_path))
     solver = newton.solvers.SolverMuJoCo(builder.finalize(device="cpu"), use_mujoco_cpu=True,
                                          separate_worlds=False)
-    mj = solver.mj_model
+    mj = mujoco_model(solver)
     assert mj.ngeom == 15
     assert set(mj.geom_contype.tolist()) == {2} and set(mj.geom_conaffinity.tolist()) == {1}
     assert mj.body_mass.sum() == pytest.approx(45.0, abs=1e-4)

@@ -407,7 +407,7 @@ def test_remove_empty_run_dir_keeps_anything_of_value(tmp_path):
 def test_mujoco_warnings_go_to_the_log_not_mujoco_log_txt(tmp_path, monkeypatch, caplog):
     import mujoco
 
-    from mimic.envs import sim
+    from mimic.envs.sim.native_log import c_output_to_log
 
     monkeypatch.chdir(tmp_path)
     model = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><freejoint/><geom size='.1'/></body>"
@@ -416,7 +416,7 @@ def test_mujoco_warnings_go_to_the_log_not_mujoco_log_txt(tmp_path, monkeypatch,
     data.qvel[0] = math.nan
     with caplog.at_level(logging.WARNING, logger="mimic.native"):
         mujoco.mj_step(model, data)
-        with sim._c_output_to_log():
+        with c_output_to_log():
             os.write(2, b"native chatter on fd 2\n")
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
     assert any("MuJoCo: Nan, Inf or huge value in QVEL" in r.getMessage() for r in caplog.records)

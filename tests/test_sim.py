@@ -1,4 +1,4 @@
-"""The Newton simulator wrapper (mimic.envs.sim) on the DeepMimic humanoid, CPU only.
+"""The Newton simulator (mimic.envs.sim) and both its backends on the DeepMimic humanoid, CPU only.
 
 "one_world" (MuJoCo C) tests are cheap; "worlds" (MuJoCo-Warp on CPU) costs ~0.1 s per policy step at N <= 4
 once Warp's kernel cache is warm (its first use compiles for ~30 s).
@@ -13,6 +13,8 @@ import torch
 
 from mimic.envs.character import load_character
 from mimic.envs.sim import Simulator
+from mimic.envs.sim.backend import SimBackend
+from mimic.envs.sim.newton_adapter import newton_ctrl_into
 from mimic.motion.rotations import (
     quat_conj,
     quat_diff_angle,
@@ -63,6 +65,7 @@ def swaying_targets(rest: torch.Tensor, k: int) -> torch.Tensor:
 @pytest.mark.parametrize("n", [1, 4])
 def test_construction(layout, n):
     sim = make(n, layout=layout, shard_size=2)
+    assert isinstance(sim.backend, SimBackend)
     assert (sim.num_envs, sim.num_bodies, sim.num_coords, sim.num_dofs) == (n, 15, 43, 34)
     assert sim.body_names == list(CH.body_names)
     assert sim.body_masses.sum().item() == pytest.approx(45.0)
@@ -230,7 +233,7 @@ def test_characters_do_not_collide_with_each_other():
     assert torch.equal(together.ground_contacts()[0], alone.ground_contacts()[0])
     assert (t.root_pos[:, 2] > 0.6).all() and together.ground_contacts()[:, ANKLES].any(1).all()  # on the floor
     # and the compiled MuJoCo masks rule every cross-character geom pair out
-    shard = together._shards[0]
+    shard = together.backend.shards[0]
     char, contype, conaff = shard.geom_char, shard.mj_model.geom_contype, shard.mj_model.geom_conaffinity
     for g0 in range(len(char)):
         for g1 in range(len(char)):
@@ -301,7 +304,7 @@ def test_shards_of_one_size_share_the_model_and_step_independently():
     """The second shard of a size reuses the first's MjModel (built once) with its own MjData: stepping it gives
     bit for bit what a simulator holding just that shard gives, and the shards do not see each other's targets."""
     shared, alone = make(4, shard_size=2), make(2, shard_size=2)
-    first, second = shared._shards
+    first, second = shared.backend.shards
     assert second.mj_model is first.mj_model and second.mj_data is not first.mj_data
     gen = torch.Generator().manual_seed(3)
     rest = rest_pose(shared)
@@ -360,9 +363,9 @@ def test_ctrl_matches_newtons_conversion():
     sim = make(3, shard_size=3)
     sim.set_targets(random_targets(rest_pose(sim), torch.Generator().manual_seed(1)))
     sim.step()
-    shard = sim._shards[0]
+    shard = sim.backend.shards[0]
     ours = shard.mj_data.ctrl.copy()
-    shard.solver._apply_mjc_control(shard.model, shard.state, shard.control, shard.mj_data)
+    newton_ctrl_into(shard.solver, shard.model, shard.state, shard.control, shard.mj_data)
     assert abs(ours).max() > 0.1
     assert abs(shard.mj_data.ctrl - ours).max() < 1e-6
 
@@ -371,7 +374,7 @@ def test_worlds_graph_replay_equals_eager_steps():
     """The captured substep loop (the CUDA path, replayed by Warp on CPU here) gives the eager result bit for
     bit, also across a partial reset, which writes into the captured arrays."""
     graph, eager = make(2, layout="worlds"), make(2, layout="worlds", graph=False)
-    assert graph._worlds.graph is not None and eager._worlds.graph is None
+    assert graph.backend.graph is not None and eager.backend.graph is None
     rest = rest_pose(eager)
     q = rest[:1].clone()
     q[0, 2] = 1.3
@@ -385,3 +388,22 @@ def test_worlds_graph_replay_equals_eager_steps():
         assert states_equal(graph.get_state(), eager.get_state())
         assert torch.equal(graph.ground_contacts(), eager.ground_contacts())
     assert graph.get_state().root_pos[1, 2] > 1.1  # the reset env is falling from 1.3 m
+
+
+def test_bare_stepping_steps_mujoco_alone():
+    """scripts/bare_stepping.py (the benchmarks' ceiling) advances every shard's MuJoCo time and nothing of mimic:
+    the Newton state the env reads stays where it was."""
+    import importlib.util
+
+    from mimic import PROJECT_ROOT
+
+    spec = importlib.util.spec_from_file_location("bare_stepping", PROJECT_ROOT / "scripts" / "bare_stepping.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    sim = make(3, shard_size=2)
+    before = sim.get_state().clone()
+    rate, name = module.bare_stepping_rate(sim, 4)
+    assert rate > 0 and name == "raw mujoco.mj_step"
+    for shard in sim.backend.shards:
+        assert shard.mj_data.time == pytest.approx(4 * sim.substeps * sim.sim_dt)
+    assert states_equal(sim.get_state(), before)

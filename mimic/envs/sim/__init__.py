@@ -1,0 +1,27 @@
+"""N simulated characters on Newton: the only package of mimic that imports newton or warp, and the only place
+that steps physics.
+
+Both backends run the same MuJoCo physics, built through Newton's ``SolverMuJoCo`` from one MJCF, behind one
+small interface (:class:`~mimic.envs.sim.backend.SimBackend`: build N characters, set PD targets, step, read the
+state, write the state of a subset, ground contacts):
+
+* ``mujoco_cpu.py`` (layout ``"one_world"``, CPU): MuJoCo C shards, each one world of many characters, stepped
+  with ``mujoco.mj_step`` from threads.
+* ``mujoco_warp.py`` (layout ``"worlds"``, GPU; also runs on CPU): replicated MuJoCo-Warp worlds, the substep
+  loop captured once in a CUDA graph.
+
+``scene.py`` builds the Newton models both use; ``newton_adapter.py`` holds every call into Newton's private API
+(checked by tests/test_newton_contract.py); ``native_log.py`` routes Warp's and MuJoCo's output to the
+``mimic.native`` logger; ``simulator.py`` is the :class:`Simulator` the env uses. Elsewhere in mimic, ``mujoco``
+is only a model reader (``motion/skeleton.py`` parses the MJCF, the clip tools read it) and a renderer
+(``render.py``); none of them steps physics.
+
+Conventions at this boundary (checked in tests/test_sim.py): quaternions xyzw; free-joint ``joint_qd`` and
+``body_qd`` are ``[v_com_world, w_world]``; ball ``joint_qd`` is the angular velocity in the parent joint frame;
+a ball PD target is the child-frame-in-parent-frame quaternion, a hinge target its angle.
+"""
+
+from mimic.envs.sim.native_log import NATIVE_LOG, init_warp
+from mimic.envs.sim.simulator import Simulator
+
+__all__ = ["Simulator", "NATIVE_LOG", "init_warp"]

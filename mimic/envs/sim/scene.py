@@ -1,0 +1,68 @@
+"""Newton models of N characters from one MJCF: the part both backends share (public Newton API only)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+import warp as wp
+
+import newton
+from mimic.envs.sim.newton_adapter import newton_body_of_mujoco_body
+from mimic.motion.skeleton import ROOT_DOFS
+
+
+def character_builder(mjcf_path: str, kp, kd, torque_limit, friction: float, armature=None) -> newton.ModelBuilder:
+    """One character from its MJCF (floor dropped: the scene adds its own) with PD position drives."""
+    builder = newton.ModelBuilder()
+    newton.solvers.SolverMuJoCo.register_custom_attributes(builder)
+    builder.add_mjcf(mjcf_path, ignore_names=["floor"], parse_sites=False)
+    if builder.joint_type[0] != newton.JointType.FREE:
+        raise ValueError(f"{mjcf_path}: the first joint must be the free root joint")
+    n_act = builder.joint_dof_count - ROOT_DOFS
+    if armature is None:
+        armature = torch.zeros(n_act)
+    gains = [torch.as_tensor(g, dtype=torch.float64).flatten().tolist() for g in (kp, kd, torque_limit, armature)]
+    for name, g in zip(("kp", "kd", "torque_limit", "armature"), gains):
+        if len(g) != n_act:
+            raise ValueError(f"{name} has {len(g)} entries, the character has {n_act} actuated DoFs")
+    for i, (p, d, limit, arm) in enumerate(zip(*gains)):
+        dof = ROOT_DOFS + i
+        builder.joint_armature[dof] = arm
+        builder.joint_target_ke[dof] = p
+        builder.joint_target_kd[dof] = d
+        builder.joint_target_mode[dof] = int(newton.JointTargetMode.POSITION)
+        builder.joint_effort_limit[dof] = limit
+    # Pose the root at its origin: env origins and resets place it.
+    builder.joint_q[:3] = [0.0, 0.0, builder.joint_q[2]]
+    for s in range(builder.shape_count):
+        builder.shape_material_mu[s] = friction
+    return builder
+
+
+def scene(character: newton.ModelBuilder, copies: int, separate_worlds: bool, origins: np.ndarray,
+          friction: float, device: str) -> newton.Model:
+    """A ground plane and ``copies`` of ``character`` with their roots at ``origins`` [copies, 3]."""
+    builder = newton.ModelBuilder()
+    newton.solvers.SolverMuJoCo.register_custom_attributes(builder)
+    builder.add_ground_plane(cfg=newton.ModelBuilder.ShapeConfig(mu=friction))
+    xforms = [wp.transform(tuple(float(x) for x in o), wp.quat_identity()) for o in origins]
+    builder.replicate(character, copies, separate_worlds=separate_worlds, xforms=xforms)
+    return builder.finalize(device=device)
+
+
+def grid(count: int, spacing: float) -> np.ndarray:
+    """[count, 3] origins on a square grid centred on the world origin (keeps float32 coordinates small)."""
+    side = max(1, math.ceil(math.sqrt(count)))
+    idx = np.arange(count)
+    xy = np.stack([idx % side, idx // side], axis=1).astype(np.float64) - 0.5 * (side - 1)
+    return np.concatenate([xy * spacing, np.zeros((count, 1))], axis=1)
+
+
+def local_body_of_mj_body(solver, bodies_per_char: int) -> tuple[np.ndarray, np.ndarray]:
+    """For each MuJoCo body of world 0: (character index within the world, local body index), -1 for the world."""
+    newton_body = newton_body_of_mujoco_body(solver)
+    char = np.where(newton_body >= 0, newton_body // bodies_per_char, -1)
+    local = np.where(newton_body >= 0, newton_body % bodies_per_char, -1)
+    return char, local

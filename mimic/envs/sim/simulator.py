@@ -1,0 +1,102 @@
+"""N copies of one MJCF character under PD control, on the backend the device calls for."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from mimic.envs.sim.backend import SimBackend
+from mimic.envs.sim.mujoco_cpu import MujocoCpuBackend
+from mimic.envs.sim.mujoco_warp import MujocoWarpBackend
+from mimic.envs.sim.native_log import init_warp
+from mimic.envs.sim.scene import character_builder
+from mimic.motion.rotations import quat_rotate
+from mimic.motion.state import CharacterState
+
+LAYOUTS = ("one_world", "worlds")  # the backends: MuJoCo C shards (CPU), MuJoCo-Warp worlds (GPU, or CPU)
+
+
+class Simulator:
+    """N copies of one MJCF character under PD control, stepped in lock-step, state in and out as torch.
+
+    ``layout`` picks the backend: ``"one_world"`` (:class:`MujocoCpuBackend`, device cpu), ``"worlds"``
+    (:class:`MujocoWarpBackend`), ``"auto"`` the first on CPU, the second on CUDA; :attr:`backend` holds it.
+    Tensors returned by :meth:`get_state` and :meth:`ground_contacts` may be views of simulator memory: they
+    hold until the next :meth:`step` or :meth:`reset_envs`; ``clone()`` them to keep them longer.
+    """
+
+    def __init__(self, mjcf_path: str, num_envs: int, *, device: str = "cpu", sim_dt: float = 1 / 240,
+                 substeps: int = 8, kp, kd, torque_limit, layout: str = "auto", shard_size: int = 32,
+                 env_spacing: float = 3.0, contact_bodies: list[int] | None = None, friction: float = 0.9,
+                 graph: bool = True, threads: int = 1, njmax: int = 200, nconmax: int = 100, armature=None,
+                 iterations: int | None = None, ls_iterations: int | None = None):
+        init_warp()
+        self.device = torch.device(device)
+        if layout == "auto":
+            layout = "worlds" if self.device.type == "cuda" else "one_world"
+        if layout not in LAYOUTS:
+            raise ValueError(f"layout must be 'auto', 'one_world' or 'worlds', got {layout!r}")
+        if layout == "one_world" and self.device.type != "cpu":
+            raise ValueError("layout 'one_world' runs MuJoCo C and needs device='cpu'")
+        self.layout, self.num_envs, self.sim_dt, self.substeps = layout, num_envs, sim_dt, substeps
+        character = character_builder(mjcf_path, kp, kd, torque_limit, friction, armature)
+        self.num_bodies = character.body_count
+        self.num_coords = character.joint_coord_count
+        self.num_dofs = character.joint_dof_count
+        self.body_names = [label.rsplit("/", 1)[-1] for label in character.body_label]
+        self.body_masses = torch.tensor(character.body_mass, dtype=torch.float32, device=self.device)
+        self.body_com = torch.tensor(np.array(character.body_com), dtype=torch.float32, device=self.device)
+        self._total_mass = self.body_masses.sum()
+        self._contact_mask = None
+        if contact_bodies is not None:
+            self._contact_mask = torch.zeros(self.num_bodies, dtype=torch.bool, device=self.device)
+            self._contact_mask[list(contact_bodies)] = True
+        # MuJoCo's constraint solver: at most `iterations` Newton steps, `ls_iterations` line-search steps each
+        # (None: Newton's defaults, 100 / 50). MuJoCo C stops early at its tolerance; MuJoCo-Warp's batched solver
+        # runs until every world has converged or the cap, so on the GPU the cap is a speed knob.
+        solver_options = {k: v for k, v in (("iterations", iterations), ("ls_iterations", ls_iterations))
+                          if v is not None}
+        common = dict(coords=self.num_coords, dofs=self.num_dofs, bodies=self.num_bodies, substeps=substeps,
+                      dt=sim_dt, friction=friction, solver_options=solver_options)
+        self.backend: SimBackend
+        if layout == "one_world":
+            self.backend = MujocoCpuBackend(character, num_envs, shard_size=shard_size, spacing=env_spacing,
+                                            threads=threads, **common)
+        else:
+            self.backend = MujocoWarpBackend(character, num_envs, device=str(self.device), graph=graph,
+                                             njmax=njmax, nconmax=nconmax, **common)
+
+    # ---------------------------------------------------------------- control and stepping
+    def set_targets(self, joint_target_q: torch.Tensor) -> None:
+        """PD position targets [N, num_coords - 7] in joint_q layout without the root (ball: xyzw quaternion,
+        hinge: angle)."""
+        self.backend.set_targets(joint_target_q)
+
+    def step(self) -> None:
+        """``substeps`` physics steps of ``sim_dt`` with the current targets."""
+        self.backend.step()
+
+    # ---------------------------------------------------------------- state io
+    def get_state(self) -> CharacterState:
+        """The physics state with env-local positions (env origin subtracted)."""
+        joint_q, joint_qd, body_pos, body_rot, body_qd = self.backend.read_state()
+        com = body_pos + quat_rotate(body_rot, self.body_com)
+        mass = self.body_masses[:, None]
+        return CharacterState(
+            root_pos=body_pos[:, 0], root_rot=body_rot[:, 0],
+            root_lin_vel=body_qd[:, 0, :3], root_ang_vel=body_qd[:, 0, 3:],
+            joint_q=joint_q, joint_qd=joint_qd,
+            body_pos=body_pos, body_rot=body_rot, body_lin_vel=body_qd[..., :3], body_ang_vel=body_qd[..., 3:],
+            com_pos=(com * mass).sum(1) / self._total_mass,
+            com_vel=(body_qd[..., :3] * mass).sum(1) / self._total_mass,
+        )
+
+    def reset_envs(self, env_ids: torch.Tensor, joint_q: torch.Tensor, joint_qd: torch.Tensor) -> None:
+        """Set envs ``env_ids`` [k] to ``joint_q`` [k, num_coords] (env-local root) and ``joint_qd`` [k, num_dofs];
+        :meth:`get_state` reflects them at once, their solver warm-start is cleared, other envs are untouched."""
+        self.backend.write_state(env_ids, joint_q, joint_qd)
+
+    def ground_contacts(self) -> torch.Tensor:
+        """[N, B] bool: the body touched the ground in the last substep of the last :meth:`step`."""
+        contact = self.backend.ground_contacts()
+        return contact if self._contact_mask is None else contact & self._contact_mask
