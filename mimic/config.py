@@ -1,17 +1,27 @@
 """Hydra structured config schema of mimic, its value checks, and what a resumed run may change.
 
 The dataclasses below are registered in Hydra's ConfigStore as ``base_config`` (first entry of the defaults list
-in ``conf/config.yaml``). Because every section is typed, Hydra rejects typos and wrong types at compose time:
-``env.rsi=flase`` (not a bool), ``env.foo=1`` (no such key), ``algo.lrr=1`` (no such key). The character / skill /
-task / reward groups are free-form mappings owned by the env side; they are typed ``Dict[str, Any]`` so their
-yaml files may carry whatever keys they need.
+in ``conf/config.yaml``), and each task's as ``schema/task/<name>`` (named in the defaults list of
+``conf/task/<name>.yaml``). Every section is typed, so Hydra rejects typos and wrong types at compose time:
+``env.rsi=flase`` (not a bool), ``env.foo=1`` (no such key), ``character.joints.neck.kp=stiff`` (not a number).
 
-Allowed values are declared with each field (``spec(32, ge=1)``) and checked by :func:`validate_config`, which
-also refuses keys the schema does not have when Hydra's ``+key=value`` added them to a typed section.
-:data:`RESUME_SAFE_KEYS` lists the keys a resumed run may change; :func:`config_for_resume` builds a resumed run's
-config from the run's own one.
+Where a key's value comes from (one place per key):
 
-Values here are schema defaults; the paper's numbers live in ``conf/*.yaml`` (they override these).
+* ``env``, ``algo``, ``train`` and the top-level keys: the defaults of the dataclasses below. No yaml repeats
+  them (``conf/config.yaml`` holds only the defaults list and Hydra's settings; ``conf/algo/ppo.yaml`` names the
+  option); the command line overrides them (``env.num_envs=512``).
+* ``character``, ``skill``, ``reward``, ``task`` (the groups with several options): the option's yaml,
+  ``conf/<group>/<option>.yaml``. Their fields here have no default (``MISSING``: the yaml must set them) or
+  ``None`` (not used, e.g. ``skill.clips``). A group option may set keys of another group on purpose
+  (``conf/task/heading.yaml`` compares two reward terms in the heading frame), as an override would.
+
+``tests/test_config.py`` checks this: no key has both a default here (other than MISSING / None / empty) and a
+value in a yaml, and every option of every group composes into a config that validates.
+
+Allowed values are declared with each field (``spec(32, ge=1)``) and checked by :func:`validate_config` (and, for
+one section, :func:`typed_section`), which also refuse missing keys and keys the schema does not have when
+Hydra's ``+key=value`` added them. :data:`RESUME_SAFE_KEYS` lists the keys a resumed run may change;
+:func:`config_for_resume` builds a resumed run's config from the run's own one.
 """
 
 from __future__ import annotations
@@ -19,16 +29,20 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import os
+import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, TypeVar, Union
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 from mimic.errors import ConfigError
+
+T = TypeVar("T")
 
 
 class Estimator(Enum):
@@ -94,71 +108,182 @@ def spec(default, *, ge=None, gt=None, le=None, choices=None):
     return field(default=default, metadata={"check": check})
 
 
+# ------------------------------------------------------------------------------------------------ env, algo, train
 @dataclass
 class EnvCfg:
-    num_envs: int = spec(32, ge=1)
-    device: str = "cpu"
-    rsi: bool = True  # reference state initialisation (random start phase)
-    et: bool = True  # early termination on a fall
-    policy_hz: int = spec(30, gt=0)
-    substeps: int = spec(8, ge=1)  # physics substeps per policy step
-    time_limit_s: float = spec(20.0, gt=0)  # training episode length before truncation
-    eval_horizon_s: float = spec(10.0, gt=0)  # evaluation episode length (looping clips)
+    """How the characters are simulated and how episodes run (the env is built from this, ``mimic.envs.factory``)."""
+
+    num_envs: int = spec(128, ge=1)  # characters stepped together (CPU: four MuJoCo shards of 32; GPU: thousands)
+    device: str = "cpu"  # where physics and tensors live: cpu | cuda
+    rsi: bool = True  # reference state initialisation: an episode starts at a random time of its clip
+    et: bool = True  # early termination: ground contact of a fall body ends the episode
+    policy_hz: int = spec(30, gt=0)  # control rate (paper: 30 Hz)
+    substeps: int = spec(8, ge=1)  # physics substeps per policy step (8: 240 Hz physics)
+    time_limit_s: float = spec(20.0, gt=0)  # training episode length before truncation (paper: up to 20 s)
+    eval_horizon_s: float = spec(10.0, gt=0)  # evaluation episode length for looping clips
+    # auto: by device; one_world: MuJoCo C shards (CPU); worlds: MuJoCo-Warp worlds (GPU)
     layout: str = spec("auto", choices=("auto", "one_world", "worlds"))
-    shard_size: int = spec(32, ge=1)
-    sim_threads: int = spec(1, ge=1)  # CPU: threads stepping the MuJoCo shards in parallel (mj_step releases the GIL)
-    solver_iterations: Optional[int] = spec(None, ge=1)  # MuJoCo solver iterations cap (null: Newton's default, 100)
-    solver_ls_iterations: Optional[int] = spec(None, ge=1)  # line-search iterations cap (null: Newton's default, 50)
-    njmax: int = spec(200, ge=1)  # GPU (MuJoCo-Warp): constraint rows per world
-    nconmax: int = spec(100, ge=1)  # GPU (MuJoCo-Warp): contacts per world
-    reference_action_obs: bool = False  # append the action that reproduces the next reference pose (not in the paper)
-    residual_action: bool = False  # the action is an offset from that reference action (not in the paper)
+    shard_size: int = spec(32, ge=1)  # CPU: characters per MuJoCo shard
+    sim_threads: int = spec(2, ge=1)  # CPU: threads stepping the shards in parallel (mj_step releases the GIL)
+    solver_iterations: Optional[int] = spec(None, ge=1)  # MuJoCo solver iterations cap (null: Newton's, 100)
+    solver_ls_iterations: Optional[int] = spec(None, ge=1)  # its line-search iterations cap (null: Newton's, 50)
+    njmax: int = spec(200, ge=1)  # GPU: constraint rows per world (MuJoCo-Warp preallocates them)
+    nconmax: int = spec(100, ge=1)  # GPU: contacts per world (40 overflowed for lying humanoids)
+    max_body_speed: float = spec(100.0, gt=0)  # m/s; a body faster than this is a physics failure (the env restarts)
+    reference_action_obs: bool = True  # observe the action that reproduces the next reference pose (not in the paper)
+    residual_action: bool = True  # the action is an offset from that reference action (not in the paper)
 
 
 @dataclass
 class PPOCfg:
+    """PPO as in DeepMimic (Peng et al. 2018, sec. 6 and appendix), with Adam instead of the paper's SGD."""
+
     name: str = "ppo"
-    gamma: float = spec(0.95, ge=0, le=1)
-    lmbda: float = spec(0.95, ge=0, le=1)
-    estimator: Estimator = Estimator.gae
-    clip_epsilon: float = spec(0.2, gt=0)
-    entropy_coeff: float = spec(0.0, ge=0)  # 0 disables the entropy bonus (a fixed std has constant entropy)
-    critic_coeff: float = spec(1.0, ge=0)
-    loss_critic_type: str = spec("l2", choices=("l1", "l2", "smooth_l1"))
-    normalize_advantage: bool = True
-    actor_lr: float = spec(1e-6, gt=0)  # start value when desired_kl adapts it
-    actor_lr_min: float = spec(1e-7, gt=0)
-    actor_lr_max: float = spec(1e-3, gt=0)
-    critic_lr: float = spec(1e-3, gt=0)
-    adam_eps: float = spec(1e-5, gt=0)
-    num_epochs: int = spec(5, ge=1)
-    num_minibatches: int = spec(4, ge=1)
-    max_grad_norm: Optional[float] = spec(1.0, gt=0)  # clipped separately for actor and critic; null = no clipping
-    desired_kl: Optional[float] = spec(0.02, gt=0)  # adaptive actor learning rate (null = fixed actor_lr)
-    actor_hidden: List[int] = spec(lambda: [1024, 512], ge=1)
-    critic_hidden: List[int] = spec(lambda: [1024, 512], ge=1)
-    action_std: float = spec(0.03, gt=0)
-    learn_std: bool = False
-    actor_out_init: float = spec(0.0, ge=0)  # last actor layer ~ U(-x, x); 0: initial actions exactly zero
-    obs_norm_clip: float = spec(5.0, gt=0)
-    obs_norm_min_std: float = spec(1e-2, gt=0)
-    obs_norm_freeze_samples: Optional[int] = spec(None, ge=0)
-    hidden_precision: HiddenPrecision = HiddenPrecision.float32
+    gamma: float = spec(0.95, ge=0, le=1)  # discount (paper)
+    lmbda: float = spec(0.95, ge=0, le=1)  # lambda of TD(lambda) / GAE (paper)
+    estimator: Estimator = Estimator.gae  # gae | td_lambda (same value targets; GAE also gives the advantages)
+    clip_epsilon: float = spec(0.2, gt=0)  # PPO's ratio clip (paper)
+    entropy_coeff: float = spec(0.0, ge=0)  # entropy bonus (0: none; the paper's std is fixed)
+    critic_coeff: float = spec(1.0, ge=0)  # weight of the value loss
+    loss_critic_type: str = spec("l2", choices=("l1", "l2", "smooth_l1"))  # value loss
+    normalize_advantage: bool = True  # standardise the advantages per minibatch
+    actor_lr: float = spec(1e-6, gt=0)  # the actor's start learning rate (desired_kl adapts it)
+    actor_lr_min: float = spec(1e-7, gt=0)  # lower bound of the adapted actor learning rate
+    actor_lr_max: float = spec(1e-3, gt=0)  # upper bound of the adapted actor learning rate
+    critic_lr: float = spec(1e-3, gt=0)  # the critic's (fixed) learning rate
+    adam_eps: float = spec(1e-5, gt=0)  # Adam's epsilon
+    num_epochs: int = spec(3, ge=1)  # passes over each batch
+    num_minibatches: int = spec(4, ge=1)  # minibatch = num_envs * steps_per_env / num_minibatches
+    max_grad_norm: Optional[float] = spec(1.0, gt=0)  # gradient clip, separately for actor and critic (null: none)
+    desired_kl: Optional[float] = spec(0.02, gt=0)  # KL target per minibatch of the adaptive actor lr (null: fixed)
+    actor_hidden: List[int] = spec(lambda: [1024, 512], ge=1)  # actor hidden layer sizes (paper)
+    critic_hidden: List[int] = spec(lambda: [1024, 512], ge=1)  # critic hidden layer sizes (paper)
+    action_std: float = spec(0.01, gt=0)  # std of the Gaussian policy in normalised action units (paper: 0.05)
+    learn_std: bool = False  # learn the std (paper: fixed)
+    actor_out_init: float = spec(0.0, ge=0)  # last actor layer ~ U(-x, x); 0: the untrained policy acts exactly 0
+    obs_norm_clip: float = spec(5.0, gt=0)  # clamp normalised observations at +- this many std
+    obs_norm_min_std: float = spec(1e-2, gt=0)  # floor of the normaliser's std
+    obs_norm_freeze_samples: Optional[int] = spec(None, ge=0)  # stop updating the normaliser after this many samples
+    hidden_precision: HiddenPrecision = HiddenPrecision.auto  # hidden layers' arithmetic: float32 | bfloat16 | auto
 
 
 @dataclass
 class TrainCfg:
-    steps_per_env: int = spec(64, ge=1)  # T: frames per env per iteration (batch = num_envs * T)
-    # Budgets (null = none) are totals over the whole run, counted across resumes.
-    max_iterations: Optional[int] = spec(None, ge=0)
-    max_samples: Optional[int] = spec(None, ge=0)
-    max_wall_seconds: Optional[float] = spec(None, ge=0)  # training time of the run, across resumes
-    eval_every: int = spec(10, ge=0)  # iterations between evaluations (0 = never)
+    """How long a run trains and how often it evaluates, logs and saves. Budgets (null: none) are totals over the
+    whole run, counted across resumes."""
+
+    steps_per_env: int = spec(16, ge=1)  # T: frames per env per iteration (batch = num_envs * T)
+    max_iterations: Optional[int] = spec(None, ge=0)  # stop at this iteration
+    max_samples: Optional[int] = spec(None, ge=0)  # stop at this many samples
+    max_wall_seconds: Optional[float] = spec(None, ge=0)  # stop after this much training time
+    eval_every: int = spec(10, ge=0)  # iterations between evaluations (0: never)
     eval_episodes: int = spec(8, ge=1)  # evaluation envs run in parallel, one episode each
-    checkpoint_every: int = spec(50, ge=0)  # iterations between checkpoints (0 = by time only; one also at exit)
-    checkpoint_every_s: Optional[float] = spec(60.0, ge=0)  # and seconds between them (0 or null = by iteration only)
-    keep_checkpoints: int = spec(3, ge=0)  # newest checkpoints kept (0 = all)
-    log_every: int = spec(10, ge=0)  # iterations between printed summary lines
+    checkpoint_every: int = spec(50, ge=0)  # iterations between checkpoints (0: by time only; one also at exit)
+    checkpoint_every_s: Optional[float] = spec(60.0, ge=0)  # and seconds between them (0 or null: by iteration only)
+    keep_checkpoints: int = spec(3, ge=0)  # newest checkpoints kept (0: all)
+    log_every: int = spec(10, ge=0)  # iterations between printed summary lines (0: none)
+
+
+# ---------------------------------------------------------------------- character, skill, reward, task (the groups)
+# Their values come from conf/<group>/<option>.yaml: a field is MISSING (the yaml must set it) or None (not used).
+@dataclass
+class JointCfg:
+    """PD control of one actuated MJCF joint."""
+
+    kp: float = spec(MISSING, ge=0)  # proportional gain [N m/rad]
+    kd: float = spec(MISSING, ge=0)  # derivative gain [N m s/rad]
+    torque_limit: float = spec(MISSING, ge=0)  # [N m], per DoF
+    limits: List[float] = MISSING  # [lo, hi] rad: only scale the action (bounds mid +- 2 (hi - lo))
+    armature: Optional[float] = spec(None, ge=0)  # this joint's rotor inertia [kg m^2] (null: the character's)
+
+
+@dataclass
+class RetargetCfg:
+    """How scripts/retarget_clips.py makes this character's clips from another's (mimic.motion.retarget)."""
+
+    source: str = MISSING  # character whose clips are retargeted
+    clips: Dict[str, str] = MISSING  # output clip -> the source's skill
+    feet: List[str] = MISSING  # foot bodies (contacts and sole heights)
+    hips: List[str] = MISSING  # hip bodies (their distance to the soles gives the leg-length ratio)
+    contact_height: float = spec(MISSING, ge=0)  # [m] a sole below this height may be in contact
+    contact_speed: float = spec(MISSING, ge=0)  # [m/s] ... and is when slower than this
+    smooth_time: float = spec(MISSING, ge=0)  # [s] Gaussian smoothing of the root height correction
+
+
+@dataclass
+class CharacterCfg:
+    """A character: its MJCF and how it is controlled (conf/character/<name>.yaml; mimic.envs.character)."""
+
+    name: str = MISSING
+    mjcf: str = MISSING  # MJCF file, relative to the project root
+    clip_layout: str = MISSING  # column layout of its clips (mimic.motion.clip.CLIP_LAYOUTS)
+    clip_joints: Dict[str, str] = MISSING  # clip joint -> MJCF joint
+    armature: float = spec(MISSING, ge=0)  # rotor inertia [kg m^2] added to every actuated DoF
+    joints: Dict[str, JointCfg] = MISSING  # every actuated MJCF joint -> its PD control
+    end_effectors: List[str] = MISSING  # bodies of the end-effector reward term
+    fall_contact_bodies: List[str] = MISSING  # bodies whose ground contact ends an episode (a skill may override)
+    skills: Dict[str, str] = MISSING  # skill -> clip name or file
+    retarget: Optional[RetargetCfg] = None  # how its clips are made from another character's (null: they are not)
+
+
+@dataclass
+class SkillCfg:
+    """What a skill trains on (conf/skill/<name>.yaml): its clips and its termination contacts."""
+
+    name: str = MISSING  # the character's skill of this name (conf/character/<name>.yaml, skills:)
+    clips: Optional[List[str]] = None  # skill names or clip files to train on instead (null: name's clip)
+    fall_contact_bodies: Optional[List[str]] = None  # ET bodies of this skill ([]: none; null: the character's)
+
+
+@dataclass
+class RewardTermCfg:
+    """One imitation reward term r = exp(-scale * err) (mimic.envs.rewards.REWARD_TERMS). Besides weight and scale a
+    term takes exactly the options its error function names; the others stay null."""
+
+    weight: float = spec(MISSING, ge=0)  # share of the imitation reward (weights are divided by their sum; 0: off)
+    scale: float = spec(MISSING, gt=0)  # r = exp(-scale * err)
+    frame: Optional[str] = spec(None, choices=("world", "heading"))  # positions in the world or heading frame
+    reduce: Optional[str] = spec(None, choices=("sum", "mean"))  # how end effectors' errors combine
+    position_weight: Optional[float] = spec(None, ge=0)  # weight of the position error in err
+    velocity_weight: Optional[float] = spec(None, ge=0)  # weight of the velocity error in err
+    rotation_weight: Optional[float] = spec(None, ge=0)  # weight of the rotation error in err
+    lin_vel_weight: Optional[float] = spec(None, ge=0)  # weight of the linear velocity error in err
+    ang_vel_weight: Optional[float] = spec(None, ge=0)  # weight of the angular velocity error in err
+
+
+@dataclass
+class RewardCfg:
+    """The imitation reward (conf/reward/<name>.yaml): r_I = sum_i w_i exp(-scale_i err_i) / sum_i w_i."""
+
+    terms: Dict[str, RewardTermCfg] = MISSING  # term name -> its weight, scale and options
+    include_root_rotation: bool = MISSING  # the pose and velocity terms include the root's rotation
+    joint_weights: Optional[Dict[str, float]] = None  # joint (and 'root') -> weight in pose / velocity (null: all 1)
+
+
+@dataclass
+class TaskCfg:
+    """A task goal on top of imitation (conf/task/<name>.yaml); ``none`` is pure imitation."""
+
+    name: str = spec(MISSING, choices=("none", "heading"))
+
+
+@dataclass
+class HeadingTaskCfg(TaskCfg):
+    """Target heading (DeepMimic sec. 9; mimic.envs.tasks.heading)."""
+
+    imitation_weight: float = spec(MISSING, ge=0)  # w_I of r = (w_I r_I + w_G r_G) / (w_I + w_G)
+    task_weight: float = spec(MISSING, ge=0)  # w_G
+    reward_scale: float = spec(MISSING, gt=0)  # r_G = exp(-reward_scale * max(0, v* - v . d*)^2)
+    speed_min: float = spec(MISSING, ge=0)  # [m/s] v* is drawn uniformly in [speed_min, speed_max]
+    speed_max: float = spec(MISSING, ge=0)  # [m/s]
+    change_interval_min_s: float = spec(MISSING, gt=0)  # d* holds for a uniform time in [min, max] s ...
+    change_interval_max_s: float = spec(MISSING, gt=0)
+    max_turn_deg: float = spec(MISSING, ge=0)  # ... then turns by a uniform angle in +- this
+    reset_heading_range_deg: float = spec(MISSING, ge=0)  # at reset d* = reference heading + uniform(+- this)
+
+
+# Task name -> its schema. conf/task/<name>.yaml names its schema in its defaults list (/schema/task/<name>).
+TASK_SCHEMAS: dict[str, type[TaskCfg]] = {"none": TaskCfg, "heading": HeadingTaskCfg}
 
 
 @dataclass
@@ -166,11 +291,13 @@ class Config:
     env: EnvCfg = field(default_factory=EnvCfg)
     algo: PPOCfg = field(default_factory=PPOCfg)
     train: TrainCfg = field(default_factory=TrainCfg)
-    character: Dict[str, Any] = field(default_factory=dict)
-    skill: Dict[str, Any] = field(default_factory=dict)
-    task: Dict[str, Any] = field(default_factory=dict)
-    reward: Dict[str, Any] = field(default_factory=dict)
-    seed: int = 0
+    # The groups are null until a group option fills them (a config made from this schema alone, as the toy-env
+    # tests make, has none).
+    character: Optional[CharacterCfg] = None
+    skill: Optional[SkillCfg] = None
+    task: Optional[TaskCfg] = None
+    reward: Optional[RewardCfg] = None
+    seed: int = 0  # seeds the networks, the envs (seed + rank) and the evaluation envs (seed + 1)
     resume: Optional[str] = None  # run directory or checkpoint file to continue from
     run_dir: Optional[str] = None  # null: Hydra's output directory (or the resumed run's directory)
 
@@ -186,25 +313,95 @@ def _enum_name(value):
     return value.name if isinstance(value, Enum) else value
 
 
+def _without_optional(hint):
+    if typing.get_origin(hint) is Union:
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        return args[0] if len(args) == 1 else hint
+    return hint
+
+
+def _section_type(hint) -> type | None:
+    """The schema a field of type ``hint`` holds (``CharacterCfg``, ``Optional[CharacterCfg]``), or None."""
+    hint = _without_optional(hint)
+    return hint if isinstance(hint, type) and dataclasses.is_dataclass(hint) else None
+
+
+def _entry_type(hint) -> type | None:
+    """The schema of the values of a ``Dict[str, <schema>]`` field, or None."""
+    hint = _without_optional(hint)
+    if typing.get_origin(hint) is dict:
+        return _section_type(typing.get_args(hint)[1])
+    return None
+
+
+def section_schema(node: Mapping, schema: type) -> type:
+    """The schema of a section: ``schema``, but a task section's is the one its ``name`` has (TASK_SCHEMAS)."""
+    if issubclass(schema, TaskCfg) and isinstance(node, Mapping):
+        return TASK_SCHEMAS.get(str(node.get("name")), schema)
+    return schema
+
+
+def field_schemas(schema: type) -> dict[str, tuple[dataclasses.Field, Any]]:
+    """Field name -> (its dataclass field, its resolved type) of ``schema``."""
+    hints = typing.get_type_hints(schema)
+    return {f.name: (f, hints[f.name]) for f in dataclasses.fields(schema)}
+
+
+def _is_missing(node: Mapping, key: str) -> bool:
+    if isinstance(node, DictConfig):
+        return OmegaConf.is_missing(node, key)
+    return node[key] == MISSING
+
+
 def _check_section(node: Mapping, schema: type, prefix: str, problems: list[str]) -> None:
-    fields = {f.name: f for f in dataclasses.fields(schema)}
-    for key in node.keys():
-        if key not in fields:
-            close = difflib.get_close_matches(str(key), list(fields), n=1)
-            hint = f" (did you mean '{prefix}{close[0]}'?)" if close else ""
-            problems.append(f"unknown config key '{prefix}{key}'{hint}: {schema.__name__} in mimic/config.py has "
-                            f"no such key, so it would be ignored")
-    for name, f in fields.items():
-        if name not in node:
+    schema = section_schema(node, schema)
+    fields = field_schemas(schema)
+    present = set(node.keys())
+    for key in present - set(fields):
+        close = difflib.get_close_matches(str(key), list(fields), n=1)
+        hint = f" (did you mean '{prefix}{close[0]}'?)" if close else ""
+        problems.append(f"unknown config key '{prefix}{key}'{hint}: {schema.__name__} in mimic/config.py has "
+                        f"no such key, so it would be ignored")
+    for name, (f, hint) in fields.items():
+        if name not in present:
+            if f.default is MISSING and f.default_factory is dataclasses.MISSING:
+                problems.append(f"{prefix}{name}: missing (it has no default, so its config must set it)")
+            continue
+        if _is_missing(node, name):
+            problems.append(f"{prefix}{name}: missing (it has no default, so its config must set it)")
             continue
         value = node[name]
-        if isinstance(f.default_factory, type) and dataclasses.is_dataclass(f.default_factory):  # a section
+        if value is None:
+            continue
+        if (section := _section_type(hint)) is not None:
             if isinstance(value, Mapping):
-                _check_section(value, f.default_factory, f"{prefix}{name}.", problems)
+                _check_section(value, section, f"{prefix}{name}.", problems)
+            continue
+        if (entry := _entry_type(hint)) is not None:
+            for key, item in value.items() if isinstance(value, Mapping) else ():
+                if isinstance(item, Mapping):
+                    _check_section(item, entry, f"{prefix}{name}.{key}.", problems)
             continue
         check = f.metadata.get("check")
         if check is not None and (why := check.problem(_enum_name(value))) is not None:
             problems.append(f"{prefix}{name}={_plain(value)!r} is not allowed: {why}")
+
+
+def typed_section(node: Mapping, schema: type[T], key: str) -> T:
+    """Section ``key`` of a config (``node``: a mapping or a DictConfig) as an instance of ``schema`` (of the
+    schema its name picks, for a task): a :class:`ConfigError` names every wrong type, unknown or missing key and
+    value out of its field's bounds."""
+    schema = section_schema(node, schema)
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(schema), node)
+    except OmegaConfBaseException as exc:
+        where = f"{key}.{exc.full_key}" if exc.full_key else key
+        raise ConfigError(f"{where}: {str(exc).splitlines()[0]}") from None
+    problems: list[str] = []
+    _check_section(merged, schema, f"{key}.", problems)
+    if problems:
+        raise ConfigError("; ".join(problems))
+    return OmegaConf.to_object(merged)
 
 
 def compose_config(*overrides: str) -> DictConfig:
@@ -219,8 +416,7 @@ def compose_config(*overrides: str) -> DictConfig:
 
 def validate_config(cfg) -> None:
     """Raise :class:`ConfigError` naming every key of ``cfg`` (a composed config) whose value its field does not
-    allow, and every key the schema does not have (e.g. added with ``+env.num_env=3``). The free-form sections
-    (character, skill, task, reward) are the env's to check."""
+    allow, that is missing, or that the schema does not have (e.g. added with ``+env.num_env=3``)."""
     problems: list[str] = []
     _check_section(cfg, Config, "", problems)
     if problems:
@@ -270,11 +466,24 @@ def _same(key: str, run_value, value) -> bool:
     return run_value == value or (key == "algo.hidden_precision" and value == HiddenPrecision.auto.name)
 
 
+# What a run saved before these keys existed did; its config gets these values, not the defaults of later runs.
+_BEFORE_THE_KEY = {"env.reference_action_obs": False, "env.residual_action": False, "env.sim_threads": 1,
+                   "algo.hidden_precision": HiddenPrecision.float32.name}
+
+
 def run_config(saved: Mapping) -> DictConfig:
     """A run's saved config (a checkpoint's ``config``: plain, resolved) as a typed config of this schema; keys
-    the run predates get the schema's defaults."""
+    the run predates get the value they had before they existed (:data:`_BEFORE_THE_KEY`), else the schema's."""
+    typed = OmegaConf.structured(Config)
+    task = saved.get("task")
+    if isinstance(task, Mapping):
+        typed.task = OmegaConf.structured(section_schema(task, TaskCfg))
+    for key, value in _BEFORE_THE_KEY.items():
+        section = _select(saved, key.rsplit(".", 1)[0])
+        if isinstance(section, Mapping) and _select(saved, key) is _MISSING:
+            OmegaConf.update(typed, key, value)
     try:
-        return OmegaConf.merge(OmegaConf.structured(Config), saved)
+        return OmegaConf.merge(typed, saved)
     except Exception as exc:  # noqa: BLE001  (omegaconf raises several kinds)
         raise ConfigError(f"the run's saved config does not fit this version's schema: {exc}") from None
 
@@ -302,6 +511,8 @@ def _group_leaves(conf_dir: Path, group: str, option: str) -> list[str] | None:
     text = path.read_text()
     content = _plain(OmegaConf.create(text)) or {}
     content.pop("defaults", None)
+    if not content:  # an option that only names itself (conf/algo/ppo.yaml) sets no key
+        return []
     is_global = any(line.strip().replace(" ", "") == "#@package_global_" for line in text.splitlines()[:5])
     return sorted(_leaves(content if is_global else {group: content}))
 
@@ -428,8 +639,12 @@ OmegaConf.register_new_resolver("mimic_hydra_subdir", _hydra_output_subdir, repl
 
 
 def register_configs() -> None:
-    """Store the schema as ``base_config`` (idempotent: storing the same name again replaces it)."""
-    ConfigStore.instance().store(name="base_config", node=Config)
+    """Store the schema as ``base_config`` and each task's as ``schema/task/<name>`` (idempotent: storing the same
+    name again replaces it)."""
+    store = ConfigStore.instance()
+    store.store(name="base_config", node=Config)
+    for name, schema in TASK_SCHEMAS.items():
+        store.store(group="schema/task", name=name, node=schema)
 
 
 register_configs()

@@ -9,7 +9,7 @@ from mimic.motion.rotations import quat_diff_angle
 from tests.character_states import HUMANOID_JOINTS, HUMANOID_TYPES, humanoid_layout
 
 LAYOUT = humanoid_layout()
-# Limits with the humanoid's spans (theta scale 0.5/span of the notes): chest 2.4, neck 2, shoulders 6.25 / 4.63,
+# Limits with the humanoid's spans (DeepMimic's theta scale 0.5/span): chest 2.4, neck 2, shoulders 6.25 / 4.63,
 # hips 4.13, ankles 3.14, knees [-3.14, 0], elbows [0, 3.14].
 LIMITS = {
     "chest": (-1.2, 1.2), "neck": (-1.0, 1.0),

@@ -368,7 +368,12 @@ def _bad(cfg, edit):
         (lambda c: c["clip_joints"].update(right_knee="right_hip"), r"clip_joints\.right_knee: .*hinge"),
         (lambda c: c["clip_joints"].update(neck="chest"), r"clip_joints\.neck: 'chest' is already driven"),
         (lambda c: c.update(clip_layout="bvh_cmu"), r"clip_layout: unknown layout 'bvh_cmu'.*humanoid3d"),
-        (lambda c: c.pop("skills"), r"missing key 'skills'"),
+        (lambda c: c.pop("skills"), r"character\.skills: missing"),
+        (lambda c: c["joints"]["neck"].update(kp=-1),
+         r"character\.joints\.neck\.kp=-1\.0 is not allowed: must be >= 0"),
+        (lambda c: c["joints"]["neck"].update(stiffness=1),
+         r"character\.joints\.neck\.stiffness: Key 'stiffness' not in 'JointCfg'"),
+        (lambda c: c.update(armature="light"), r"character\.armature: .*Float"),
     ],
 )
 def test_bad_configs_name_the_key(humanoid_cfg, edit, message):

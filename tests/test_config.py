@@ -1,19 +1,22 @@
 """Hydra config: composition, typed schema (typos rejected), and the train.py entry point with a multirun."""
 
+import dataclasses
 import subprocess
 import sys
 import textwrap
+import typing
 from pathlib import Path
 
 import pytest
 from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException
-from omegaconf import OmegaConf
+from omegaconf import MISSING, OmegaConf
 from omegaconf.errors import ConfigKeyError, ValidationError
 
 import mimic.config  # noqa: F401  (registers base_config)
 from mimic import CONF_DIR, PROJECT_ROOT
-from mimic.config import Estimator
+from mimic.config import Estimator, validate_config
+from mimic.errors import ConfigError
 
 
 def compose_cfg(overrides=()):
@@ -44,9 +47,20 @@ def test_typos_are_rejected(override):
         compose_cfg([override])
 
 
-def test_free_form_groups_accept_new_keys_with_plus():
-    cfg = compose_cfg(["+character.extra_gain=2.0", "+task.goal_speed=1.0"])
-    assert cfg.character.extra_gain == 2.0 and cfg.task.goal_speed == 1.0
+@pytest.mark.parametrize("override", ["character.joints.neck.kp=stiff", "character.armature=[1]", "skill.clips=walk",
+                                      "reward.terms.pose.scale=big", "task=heading task.speed_min=fast",
+                                      "character.joints.neck.gain=1", "task.speed_min=1.0"])
+def test_group_typos_are_rejected(override):
+    """The groups are typed too: a wrong type, or a key their schema (or this task's) does not have."""
+    with pytest.raises((ConfigCompositionException, ValidationError, ConfigKeyError)):
+        compose_cfg(override.split())
+
+
+def test_keys_added_with_plus_to_a_group_are_refused():
+    cfg = compose_cfg(["+character.extra_gain=2.0", "+task.goal_speed=1.0"])  # Hydra's + adds them ...
+    with pytest.raises(ConfigError, match=r"unknown config key 'character.extra_gain'.*unknown config key "
+                                          r"'task.goal_speed'"):
+        validate_config(cfg)  # ... and the schema refuses them
 
 
 def test_group_yaml_with_wrong_algo_key_is_rejected(tmp_path):
@@ -101,3 +115,96 @@ def test_train_entry_point_multirun_runs_four_seeded_jobs(tmp_path):
         assert len((job / "metrics.csv").read_text().splitlines()) == 3  # header + 2 iterations
         combos.append((cfg.env.rsi, cfg.env.et))
     assert sorted(combos) == [(False, False), (False, True), (True, False), (True, True)]
+
+
+# ------------------------------------------------------------------------------------- every option, one default
+def options(group):
+    return sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+
+
+def compose_all(choices):
+    """Compose and validate one config per choice (a list of overrides), under one Hydra initialisation."""
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        for overrides in choices:
+            cfg = compose("config", overrides=list(overrides))
+            validate_config(cfg)  # types, unknown keys, missing keys (every MISSING key is set), bounds
+            yield overrides, cfg
+
+
+def test_every_group_option_composes_and_validates():
+    """Every option of every group (the others at their defaults), and every task with every reward (a task may
+    set reward keys). The full character x skill x task x reward product is the slow test below."""
+    choices = [[f"{group}={option}"] for group in ("character", "skill", "task", "reward", "algo")
+               for option in options(group)]
+    choices += [[f"task={t}", f"reward={r}"] for t in options("task") for r in options("reward")]
+    seen = {tuple(o) for o, _ in compose_all(choices)}
+    assert len(seen) == len(choices) and len(choices) > 25
+
+
+@pytest.mark.slow
+def test_every_combination_of_group_options_validates():
+    choices = [[f"character={c}", f"skill={s}", f"task={t}", f"reward={r}"] for c in options("character")
+               for s in options("skill") for t in options("task") for r in options("reward")]
+    assert sum(1 for _ in compose_all(choices)) == len(choices)
+
+
+def _is_trivial(default) -> bool:
+    return default is dataclasses.MISSING or default == MISSING or default is None or default in ("", [], {})
+
+
+def schema_default(key: str, task: str):
+    """The schema's default of the dotted ``key`` (a task key: of task ``task``'s schema)."""
+    schema, parts = mimic.config.Config, key.split(".")
+    while parts:
+        name = parts.pop(0)
+        fields = {f.name: f for f in dataclasses.fields(schema)}
+        assert name in fields, f"{key}: {schema.__name__} has no '{name}'"
+        f, hint = fields[name], typing.get_type_hints(schema)[name]
+        hint = next((a for a in typing.get_args(hint) if a is not type(None)), hint)  # Optional[X] -> X
+        if dataclasses.is_dataclass(hint):
+            schema = mimic.config.TASK_SCHEMAS[task] if hint is mimic.config.TaskCfg else hint
+            continue
+        value_type = typing.get_args(hint)[1] if typing.get_origin(hint) is dict else None
+        if parts and dataclasses.is_dataclass(value_type):  # Dict[str, <schema>]: skip the entry's name
+            parts.pop(0)
+            schema = value_type
+            continue
+        return f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+    raise AssertionError(f"{key} is a section, not a key")
+
+
+def test_every_key_has_exactly_one_default():
+    """mimic/config.py's rule: env / algo / train / top-level values are the schema's defaults and no yaml sets
+    them; the groups' values are their yamls' and the schema gives them no default (MISSING or None)."""
+    assert set(OmegaConf.load(CONF_DIR / "config.yaml")) == {"defaults", "hydra"}  # no values of its own
+    checked = 0
+    for group in ("character", "skill", "task", "reward", "algo"):
+        for option in options(group):
+            keys = mimic.config._group_leaves(CONF_DIR, group, option)
+            for key in keys:
+                default = schema_default(key, task=option if group == "task" else "none")
+                assert _is_trivial(default), (f"conf/{group}/{option}.yaml sets {key}, which also has the default "
+                                              f"{default!r} in mimic/config.py")
+                checked += 1
+    assert checked > 200
+    # ... and the defaults are those a plain run has always used (conf/config.yaml and conf/algo/ppo.yaml set
+    # them before they moved into the schema).
+    cfg = compose_cfg()
+    assert (cfg.env.num_envs, cfg.env.sim_threads, cfg.env.reference_action_obs, cfg.env.residual_action) == (
+        128, 2, True, True)
+    assert (cfg.algo.num_epochs, cfg.algo.action_std, cfg.algo.desired_kl, cfg.algo.hidden_precision.name) == (
+        3, 0.01, 0.02, "auto")
+    assert cfg.train.steps_per_env == 16 and cfg.train.checkpoint_every_s == 60
+
+
+def test_resume_of_a_run_that_predates_a_key_keeps_what_it_had():
+    """A saved config without ``env.residual_action`` (a run from before the key) resumes without it, not with
+    today's default; a saved config without a key whose meaning has not changed gets the schema's default."""
+    saved = OmegaConf.to_container(compose_cfg(), resolve=True, enum_to_str=True)
+    for key in ("residual_action", "reference_action_obs", "max_body_speed"):
+        del saved["env"][key]
+    del saved["algo"]["hidden_precision"]
+    cfg = mimic.config.run_config(saved)
+    assert cfg.env.residual_action is False and cfg.env.reference_action_obs is False
+    assert cfg.algo.hidden_precision.name == "float32" and cfg.env.max_body_speed == 100.0
+    assert mimic.config.run_config(OmegaConf.to_container(compose_cfg(), enum_to_str=True)).env.residual_action

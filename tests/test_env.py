@@ -50,6 +50,24 @@ def test_reward_is_one_at_the_reference(env4):
         assert float(total.min()) >= 0.99
 
 
+def test_step_reports_every_reward_term(env4):
+    """The step's "reward_terms" hold each term's reward (before weighting) and the imitation total, as the
+    env's ImitationReward gives them for the simulated state against the reference of that step."""
+    env = env4
+    td = env.reset()
+    for _ in range(3):
+        ref = env._reference_ahead()  # the reference at the end of the step: the reward's
+        td["action"] = torch.zeros(4, 36)  # the residual policy's "play the reference"
+        out = env.step(td)["next"]
+        total, terms = env.imitation_reward(env.sim.get_state(), ref)
+        assert set(out["reward_terms"].keys()) == {"pose", "velocity", "end_effector", "com", "imitation"}
+        for name, value in {**terms, "imitation": total}.items():
+            torch.testing.assert_close(out["reward_terms", name].view(-1), value)
+        torch.testing.assert_close(out["reward"].view(-1), total)
+        td = out.clone()
+    assert env.reset()["reward_terms", "pose"].shape == (4, 1)  # reset reports them too (zeros)
+
+
 def test_hold_reference_stays_up_and_zero_action_falls():
     env = env_of("env.rsi=true", "env.et=true", "env.residual_action=false", num_envs=8)
     td = env.reset()

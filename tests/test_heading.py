@@ -6,7 +6,12 @@ import math
 import pytest
 import torch
 
+from omegaconf import OmegaConf
+
+from mimic import CONF_DIR
+from mimic.config import TaskCfg, typed_section
 from mimic.envs.tasks.heading import HeadingTask, heading_reward, planar_heading_metrics
+from mimic.errors import ConfigError
 from mimic.motion.rotations import heading_angle, quat_mul
 from tests.character_states import axis_angle, humanoid_layout, move_whole_character, random_state
 
@@ -207,8 +212,12 @@ def test_bad_parameters_are_rejected():
         make_task(speed_min=1.2, speed_max=1.0)
     with pytest.raises(ValueError, match="change_interval"):
         make_task(change_interval_min_s=0.0)
-    with pytest.raises(ValueError, match="missing keys"):
-        HeadingTask.from_config({"name": "heading", "speed_min": 1.0}, None, None)
+    # Missing keys and values out of bounds are the schema's to refuse (mimic.config.HeadingTaskCfg).
+    with pytest.raises(ConfigError, match=r"task\.speed_max: missing"):
+        typed_section({"name": "heading", "speed_min": 1.0}, TaskCfg, "task")
+    with pytest.raises(ConfigError, match=r"task\.max_turn_deg=-1\.0 is not allowed: must be >= 0"):
+        typed_section(OmegaConf.merge(OmegaConf.load(CONF_DIR / "task" / "heading.yaml").task, {"max_turn_deg": -1}),
+                      TaskCfg, "task")
 
 
 # ---------------------------------------------------------------------------------------------- in the env
@@ -239,8 +248,11 @@ def test_env_with_heading_task(heading_env):
         r = out["reward"].view(-1)
         assert bool(torch.isfinite(r).all()) and float(r.min()) >= 0.0 and float(r.max()) <= 1.0
         state = env.sim.get_state()
-        r_imitation, _ = env.imitation_reward(state, env.reference_state())
+        r_imitation, terms = env.imitation_reward(state, env.reference_state())
         torch.testing.assert_close(r, task_mix(r_imitation, env.task.reward(state), 0.7, 0.3))
+        # The step reports every term, the imitation total and the task reward (mimic.algos.step_info logs them).
+        logged = {name: value.view(-1) for name, value in out["reward_terms"].items()}
+        torch.testing.assert_close(logged, {**terms, "imitation": r_imitation, "task": env.task.reward(state)})
         assert out["observation"].shape == (4, 236) and bool(torch.isfinite(out["observation"]).all())
         td = out.clone()
 

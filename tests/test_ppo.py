@@ -23,6 +23,7 @@ from tests.toy_env import ToyTrackingEnv, make_toy_env
 
 def small_cfg(**algo):
     cfg = OmegaConf.structured(Config)
+    cfg.algo.hidden_precision = "float32"  # the schema's default is auto, which follows the CPU
     cfg.algo.actor_hidden = [16, 16]
     cfg.algo.critic_hidden = [16, 16]
     for key, value in algo.items():

@@ -4,9 +4,12 @@ from pathlib import Path
 import pytest
 import torch
 from omegaconf import OmegaConf
+from tensordict import TensorDict
 
 from mimic.envs import rewards
-from mimic.envs.rewards import ImitationReward, imitation_reward, task_mix
+from mimic.algos.step_info import reward_term_means, step_info
+from mimic.envs.rewards import REWARD_TERMS, ImitationReward, reward_term, task_mix, term_options
+from mimic.errors import ConfigError
 from mimic.motion.rotations import quat_mul
 from tests.character_states import (
     HUMANOID_EE,
@@ -71,7 +74,7 @@ def test_pose_term_one_ball_joint_paper_and_release():
 def test_pose_term_hinge_and_sum_over_joints():
     sim, ref = pair()
     sim = rotate_joint(rotate_joint(sim, "right_knee", 0.3), "neck", 0.4)
-    r = rewards.pose_reward(sim, ref, LAYOUT, scale=2.0)
+    r = rewards.exp_reward(rewards.pose_error(sim, ref, LAYOUT), 2.0)
     torch.testing.assert_close(r, torch.full((4,), math.exp(-2 * (0.09 + 0.16))))
     _, release = terms_of(RELEASE, rotate_joint(ref, "right_knee", 0.3), ref)
     torch.testing.assert_close(release["pose"], torch.full((4,), math.exp(-2 * W_KNEE * 0.09)), rtol=1e-4, atol=0)
@@ -199,23 +202,24 @@ def test_heading_frame_com_hand_computed():
     turned = move_whole_character(sim, axis_angle([0.0, 0.0, 1.0], math.pi / 2), torch.zeros(3))
     torch.testing.assert_close(rewards.com_error(turned, ref, 1.0, 0.1, frame="heading"), torch.tensor([0.075]))
     # World frame, same numbers before the turn; after it the COM is at (0, 0.15) moving along +y.
-    torch.testing.assert_close(rewards.com_error(sim, ref, 1.0, 0.1), torch.tensor([0.075]))
+    torch.testing.assert_close(rewards.com_error(sim, ref, 1.0, 0.1, "world"), torch.tensor([0.075]))
     world = 0.05**2 + 0.15**2 + 0.2**2 + 0.1 * (1.0**2 + 0.5**2)
-    torch.testing.assert_close(rewards.com_error(turned, ref, 1.0, 0.1), torch.tensor([world]))
+    torch.testing.assert_close(rewards.com_error(turned, ref, 1.0, 0.1, "world"), torch.tensor([world]))
     # Height is measured from the ground under the sim: with that ground 0.2 m lower, the COM heights agree.
     torch.testing.assert_close(
         rewards.com_error(sim, ref, 1.0, 0.0, frame="heading", sim_ground_height=torch.tensor([-0.2])),
         torch.tensor([0.01]),
     )
     with pytest.raises(ValueError, match="com frame"):
-        rewards.com_error(sim, ref, frame="root")
+        rewards.com_error(sim, ref, 1.0, 0.0, frame="root")
 
 
 def test_root_term_position():
     sim, ref = pair()
     sim.root_pos = sim.root_pos + torch.tensor([0.1, 0.0, 0.0])
     sim.root_lin_vel = sim.root_lin_vel + torch.tensor([0.0, 0.0, 1.0])
-    torch.testing.assert_close(rewards.root_reward(sim, ref), torch.full((4,), math.exp(-5 * (0.01 + 0.01))))
+    _, release = terms_of(RELEASE, sim, ref)
+    torch.testing.assert_close(release["root"], torch.full((4,), math.exp(-5 * (0.01 + 0.01))))
 
 
 def test_total_is_normalized_weighted_sum():
@@ -239,22 +243,72 @@ def test_batched_per_env_values():
     knee = LAYOUT.hinge_q_idx[LAYOUT.hinge_ids.tolist().index(LAYOUT.index_of("left_knee"))]
     sim.joint_q[:, knee] += angles
     sim.body_pos[:, HUMANOID_EE[0], 2] += angles
-    total, terms = imitation_reward(sim, ref, PAPER, LAYOUT, EE)
+    total, terms = terms_of(PAPER, sim, ref)
     torch.testing.assert_close(terms["pose"], torch.exp(-2 * angles**2))
     torch.testing.assert_close(terms["end_effector"], torch.exp(-40 * angles**2))
     torch.testing.assert_close(total, 0.65 * terms["pose"] + 0.15 * terms["end_effector"] + 0.2)
 
 
+def reward_cfg(**terms):
+    return {"terms": terms, "include_root_rotation": False}
+
+
 def test_config_errors_are_explicit():
-    with pytest.raises(ValueError, match="unknown reward terms"):
-        ImitationReward.from_config({"terms": {"posee": {"weight": 1.0, "scale": 1.0}}}, LAYOUT, EE)
-    with pytest.raises(ValueError, match="unknown options"):
-        ImitationReward.from_config({"terms": {"pose": {"weight": 1.0, "scale": 1.0, "frame": "world"}}}, LAYOUT, EE)
+    with pytest.raises(ConfigError, match=r"reward.terms.posee: unknown reward term 'posee' \(known terms: \["):
+        ImitationReward.from_config(reward_cfg(posee={"weight": 1.0, "scale": 1.0}), LAYOUT, EE)
+    with pytest.raises(ConfigError, match=r"reward.terms.pose: the pose term takes no option \['frame'\]"):
+        ImitationReward.from_config(reward_cfg(pose={"weight": 1.0, "scale": 1.0, "frame": "world"}), LAYOUT, EE)
+    with pytest.raises(ConfigError, match=r"reward.terms.com: the com term needs option \['velocity_weight', 'fr"):
+        ImitationReward.from_config(reward_cfg(com={"weight": 1.0, "scale": 1.0, "position_weight": 1.0}), LAYOUT, EE)
+    with pytest.raises(ConfigError, match=r"reward.terms.pose.scale: .*Float"):  # the schema's types
+        ImitationReward.from_config(reward_cfg(pose={"weight": 1.0, "scale": "big"}), LAYOUT, EE)
+    with pytest.raises(ConfigError, match=r"reward.terms.com.frame='root' is not allowed"):  # and its bounds
+        ImitationReward.from_config(reward_cfg(com={"weight": 1.0, "scale": 1.0, "position_weight": 1.0,
+                                                    "velocity_weight": 0.0, "frame": "root"}), LAYOUT, EE)
     bad_names = OmegaConf.merge(RELEASE, {"joint_weights": {"right_wrist": 0.0}})
     with pytest.raises(ValueError, match="right_wrist"):
         ImitationReward.from_config(bad_names, LAYOUT, EE)
     with pytest.raises(ValueError, match="positive weight"):
-        ImitationReward.from_config({"terms": {"pose": {"weight": 0.0, "scale": 1.0}}}, LAYOUT, EE)
+        ImitationReward.from_config(reward_cfg(pose={"weight": 0.0, "scale": 1.0}), LAYOUT, EE)
+
+
+def test_registry_lookup_names_the_known_terms():
+    assert reward_term("pose") is REWARD_TERMS["pose"]
+    with pytest.raises(ConfigError) as info:
+        reward_term("elbow_height")
+    assert "unknown reward term 'elbow_height'" in str(info.value)
+    assert all(name in str(info.value) for name in REWARD_TERMS)
+    assert term_options(REWARD_TERMS["pose"]) == ()
+    assert term_options(REWARD_TERMS["end_effector"]) == ("frame", "reduce")
+
+
+def test_logged_term_values_are_the_term_functions_values():
+    """A hand-made pair (chest turned by 0.3 rad, one end effector 5 cm off): what the logs and the evaluation
+    read from a step (mimic.algos.step_info) is what the term functions give."""
+    sim, ref = pair()
+    sim = rotate_joint(sim, "chest", 0.3)
+    sim.body_pos[:, HUMANOID_EE[1]] += torch.tensor([0.03, 0.04, 0.0])
+    total, terms = terms_of(PAPER, sim, ref)
+    inputs = ImitationReward.from_config(PAPER, LAYOUT, EE).inputs
+    pose = rewards.exp_reward(REWARD_TERMS["pose"](sim, ref, inputs, 0.0), 2.0)
+    end_effector = rewards.exp_reward(
+        REWARD_TERMS["end_effector"](sim, ref, inputs, 0.0, frame="world", reduce="sum"), 40.0)
+    torch.testing.assert_close(pose, torch.full((4,), math.exp(-2 * 0.09)))
+    torch.testing.assert_close(end_effector, torch.full((4,), math.exp(-40 * 0.0025)))
+    # A step as MimicEnv writes it (terms under "reward_terms", [N, 1]), in a batch of 3 such steps.
+    step = TensorDict(reward=total.unsqueeze(-1), reward_terms=TensorDict(
+        {**{k: v.unsqueeze(-1) for k, v in terms.items()}, "imitation": total.unsqueeze(-1)}, batch_size=[4]),
+        batch_size=[4])
+    info = step_info(step, 4)
+    torch.testing.assert_close(info["reward_pose"], pose)
+    torch.testing.assert_close(info["reward_end_effector"], end_effector)
+    torch.testing.assert_close(info["reward_imitation"], total)
+    batch = TensorDict(next=torch.stack([step, step, step], dim=1), batch_size=[4, 3])
+    means = reward_term_means(batch)
+    assert set(means) == {"reward_pose", "reward_velocity", "reward_end_effector", "reward_com", "reward_imitation"}
+    assert means["reward_pose"] == pytest.approx(math.exp(-2 * 0.09), rel=1e-6)
+    assert means["reward_end_effector"] == pytest.approx(math.exp(-40 * 0.0025), rel=1e-6)
+    assert means["reward_imitation"] == pytest.approx(float(total.mean()), rel=1e-6)
 
 
 def test_release_joint_weights_sum_to_one_and_map_by_name():
@@ -265,5 +319,5 @@ def test_release_joint_weights_sum_to_one_and_map_by_name():
 
 def test_task_mix():
     r_i, r_g = torch.tensor([1.0, 0.5, 0.0]), torch.tensor([0.0, 1.0, 1.0])
-    torch.testing.assert_close(task_mix(r_i, r_g), torch.tensor([0.7, 0.65, 0.3]))
+    torch.testing.assert_close(task_mix(r_i, r_g, 0.7, 0.3), torch.tensor([0.7, 0.65, 0.3]))
     torch.testing.assert_close(task_mix(r_i, r_g, 1.0, 1.0), torch.tensor([0.5, 0.75, 0.5]))

@@ -76,7 +76,8 @@ def test_keys_added_with_plus_are_refused_in_typed_sections():
         validate_config(compose_cfg(["+env.num_env=3"]))
     with pytest.raises(ConfigError, match="unknown config key 'nonsense'"):
         validate_config(compose_cfg(["+nonsense=1"]))
-    validate_config(compose_cfg(["+character.extra_gain=2.0"]))  # the env's free-form sections stay open
+    with pytest.raises(ConfigError, match=r"unknown config key 'character.extra_gain'"):  # the groups are typed too
+        validate_config(compose_cfg(["+character.extra_gain=2.0"]))
 
 
 # ------------------------------------------------------------------------------------------ resume config
@@ -388,9 +389,9 @@ def test_bad_clip_files_are_clear_errors(tmp_path):
     from mimic.motion.clip import ClipFormatError
 
     with pytest.raises(ClipFormatError, match="frame 5.*expected 44 numbers per frame, got 41"):
-        make_env(compose_cfg([f"+skill.clips=[{bad}]"]), num_envs=1)
+        make_env(compose_cfg([f"skill.clips=[{bad}]"]), num_envs=1)
     with pytest.raises(FileNotFoundError, match="skill.clips: no clip file .*missing.txt"):
-        make_env(compose_cfg([f"+skill.clips=[{tmp_path / 'missing.txt'}]"]), num_envs=1)
+        make_env(compose_cfg([f"skill.clips=[{tmp_path / 'missing.txt'}]"]), num_envs=1)
 
 
 def test_remove_empty_run_dir_keeps_anything_of_value(tmp_path):

@@ -107,7 +107,7 @@ def test_unknown_body_names_the_key_and_the_characters_bodies():
     trex = load_character("trex")
     with pytest.raises(ValueError, match=r"fall_contact_bodies: no body 'neck' in character 'trex' .*'neck0'"):
         skill_fall_contact_body_ids(trex, {"name": "walk", "fall_contact_bodies": ["root", "neck"]})
-    with pytest.raises(ValueError, match=r"skill 'walk': fall_contact_bodies: expected a list of body names"):
+    with pytest.raises(ValueError, match=r"skill\.fall_contact_bodies: .*list"):  # the schema's type
         skill_fall_contact_body_ids(trex, {"name": "walk", "fall_contact_bodies": "root"})
 
 

@@ -37,6 +37,7 @@ def test_sigkill_resume_and_corrupt_checkpoint(tmp_path):
     proc.wait()
     assert len(list_checkpoints(run)) >= 3, "training never wrote its checkpoints"
     metrics = (run / "metrics.csv").read_text().strip().splitlines()
+    assert {"reward_pose", "reward_end_effector", "reward_imitation"} <= set(metrics[0].split(","))  # the terms
     last_logged = int(metrics[-1].split(",")[0])
     path, state = load_latest(run)
     assert last_logged - int(state["iteration"]) <= 1  # at most one iteration lost

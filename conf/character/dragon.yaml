@@ -1,12 +1,12 @@
 # A dragon-like winged quadruped for DeepMimic's Table 1 (32 bodies, 72.5 kg, 1.83 m, 79 DoF): a three-joint neck,
 # a six-joint tail, four legs (front: shoulder, elbow, wrist; hind: hip, knee, ankle) and two wings spread sideways
 # (shoulder ball; elbow and wrist folding about the vertical; tip flexing down). See assets/characters/dragon.xml
-# and scripts/make_creature_mjcf.py.
+# and scripts/make_creature_mjcf.py, which prints the gains below (`--gains`; its docstring gives their rule).
 name: dragon
 mjcf: assets/characters/dragon.xml  # relative to the project root
 clip_layout: dragon  # z-up keyframed clips, one block per actuated joint in MJCF order (mimic.motion.clip)
 
-# clip joint -> MJCF joint: the layout is the MJCF's own joint list
+# clip joint -> MJCF joint (the clip layout is the MJCF's own joint list)
 clip_joints:
   chest: chest
   neck0: neck0
@@ -40,16 +40,10 @@ clip_joints:
   left_knee: left_knee
   left_ankle: left_ankle
 
-# Rotor-like inertia [kg m^2] added to every actuated DoF, as for the humanoid: without it random PD targets
-# spin the light distal links (feet, arm and wing tips) up until MuJoCo diverges at 240 Hz; with 0.01 the
-# joint rates stay below ~100 rad/s (measured: 8 envs x 150 steps of random targets within the limits).
+# rotor-like inertia [kg m^2] added to every actuated DoF, which keeps light distal links stable under random targets
 armature: 0.01
 
-# Every actuated MJCF joint, printed by `python scripts/make_creature_mjcf.py dragon --gains`: with tau the largest
-# gravity torque the joint holds in the rest pose, kp = tau / 0.05 rad [N m/rad], capped at I (280 rad/s)^2 where
-# the joint swings a light foot (I: its pitch inertia), kd = kp / 10 [N m s/rad], torque_limit = 3 kp 0.05 rad
-# [N m, per component], i.e. 3 tau where kp is not capped. `limits` [rad] set the action scaling as for the humanoid
-# (hinges: the MJCF ranges).
+# every actuated MJCF joint: kp [N m/rad], kd [N m s/rad], torque_limit [N m], limits [rad] (they scale actions)
 joints:
   chest:               {kp: 1760, kd: 176, torque_limit: 264, limits: [-0.5, 0.5]}
   neck0:               {kp: 1000, kd: 100, torque_limit: 150, limits: [-0.6, 0.6]}
@@ -83,18 +77,16 @@ joints:
   left_knee:           {kp: 1750, kd: 175, torque_limit: 262, limits: [-1.2, 1.2]}
   left_ankle:          {kp: 531, kd: 53.1, torque_limit: 79.7, limits: [-1, 1]}
 
-# Feet (front paws are the wrist bodies), then the head and the wing tips.
+# bodies of the end-effector reward term: the feet (front paws are the wrist bodies), the head and the wing tips
 end_effectors: [right_wrist, left_wrist, right_ankle, left_ankle, head, right_wing_tip, left_wing_tip]
 
-# Ground contact of any of these ends an episode (early termination): everything but the four feet; a skill's
-# own `fall_contact_bodies` (conf/skill/*.yaml) overrides it.
+# bodies whose ground contact ends an episode (everything but the four feet; a skill may override it)
 fall_contact_bodies: [root, chest, neck0, neck1, neck2, head, right_shoulder, right_elbow, left_shoulder, left_elbow,
                       right_wing_shoulder, right_wing_elbow, right_wing_wrist, right_wing_tip, left_wing_shoulder,
                       left_wing_elbow, left_wing_wrist, left_wing_tip, tail0, tail1, tail2, tail3, tail4, tail5,
                       right_hip, right_knee, left_hip, left_knee]
 
-# skill -> clip (see conf/character/humanoid.yaml): keyframed clips written by scripts/author_creature_clips.py
-# from assets/motions/keys/<clip>.yaml.
+# skill -> clip: keyframed clips written by scripts/author_creature_clips.py from assets/motions/keys/
 skills:
   walk: dragon_walk
   glide: dragon_glide

@@ -1,10 +1,11 @@
 # A T-Rex-like biped for DeepMimic's Table 1 (20 bodies, 54.5 kg, 1.66 m, 55 DoF): a heavy head on a two-joint
-# neck, a five-joint tail, small arms. See assets/characters/trex.xml and scripts/make_creature_mjcf.py.
+# neck, a five-joint tail, small arms. See assets/characters/trex.xml and scripts/make_creature_mjcf.py, which
+# prints the gains below (`--gains`; its docstring gives their rule).
 name: trex
 mjcf: assets/characters/trex.xml  # relative to the project root
 clip_layout: trex  # z-up keyframed clips, one block per actuated joint in MJCF order (mimic.motion.clip)
 
-# clip joint -> MJCF joint: the layout is the MJCF's own joint list
+# clip joint -> MJCF joint (the clip layout is the MJCF's own joint list)
 clip_joints:
   chest: chest
   neck0: neck0
@@ -26,16 +27,10 @@ clip_joints:
   left_knee: left_knee
   left_ankle: left_ankle
 
-# Rotor-like inertia [kg m^2] added to every actuated DoF, as for the humanoid: without it random PD targets
-# spin the light distal links (feet, arm and wing tips) up until MuJoCo diverges at 240 Hz; with 0.01 the
-# joint rates stay below ~100 rad/s (measured: 8 envs x 150 steps of random targets within the limits).
+# rotor-like inertia [kg m^2] added to every actuated DoF, which keeps light distal links stable under random targets
 armature: 0.01
 
-# Every actuated MJCF joint, printed by `python scripts/make_creature_mjcf.py trex --gains`: with tau the largest
-# gravity torque the joint holds in the rest pose, kp = tau / 0.05 rad [N m/rad], capped at I (280 rad/s)^2 where
-# the joint swings a light foot (I: its pitch inertia), kd = kp / 10 [N m s/rad], torque_limit = 3 kp 0.05 rad
-# [N m, per component], i.e. 3 tau where kp is not capped. `limits` [rad] set the action scaling as for the humanoid
-# (hinges: the MJCF ranges).
+# every actuated MJCF joint: kp [N m/rad], kd [N m s/rad], torque_limit [N m], limits [rad] (they scale actions)
 joints:
   chest:          {kp: 1590, kd: 159, torque_limit: 238, limits: [-0.5, 0.5]}
   neck0:          {kp: 699, kd: 69.9, torque_limit: 105, limits: [-0.6, 0.6]}
@@ -57,14 +52,12 @@ joints:
   left_knee:      {kp: 2660, kd: 266, torque_limit: 399, limits: [-1.2, 0.8]}
   left_ankle:     {kp: 1280, kd: 128, torque_limit: 192, limits: [-1, 1]}
 
-end_effectors: [right_ankle, left_ankle, head]
+end_effectors: [right_ankle, left_ankle, head]  # bodies of the end-effector reward term
 
-# Ground contact of any of these ends an episode (early termination): everything but the feet; a skill's own
-# `fall_contact_bodies` (conf/skill/*.yaml) overrides it.
+# bodies whose ground contact ends an episode (everything but the feet; a skill may override it)
 fall_contact_bodies: [root, chest, neck0, neck1, head, right_shoulder, right_elbow, left_shoulder, left_elbow,
                       tail0, tail1, tail2, tail3, tail4, right_hip, right_knee, left_hip, left_knee]
 
-# skill -> clip (see conf/character/humanoid.yaml): keyframed clips written by scripts/author_creature_clips.py
-# from assets/motions/keys/<clip>.yaml.
+# skill -> clip: keyframed clips written by scripts/author_creature_clips.py from assets/motions/keys/
 skills:
   walk: trex_walk

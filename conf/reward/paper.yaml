@@ -7,9 +7,7 @@ terms:
   velocity: {weight: 0.1, scale: 0.1}
   # err = sum_e ||p_ref_e - p_e||^2, world positions of the end-effector bodies.
   end_effector: {weight: 0.15, scale: 40.0, frame: world, reduce: sum}
-  # err = ||p_ref_com - p_com||^2, world frame.
-  # frame: heading (both terms) compares positions relative to the root in each character's heading frame
-  # instead: see conf/task/heading.yaml for why a heading goal needs it.
+  # err = ||p_ref_com - p_com||^2, world frame (frame: heading compares offsets from the root, conf/task/heading.yaml)
   com: {weight: 0.1, scale: 10.0, position_weight: 1.0, velocity_weight: 0.0, frame: world}
-joint_weights: null          # null -> every joint weighs 1
-include_root_rotation: false # the paper's pose and velocity terms cover the joints only
+joint_weights: null  # null: every joint weighs 1
+include_root_rotation: false  # the paper's pose and velocity terms cover the joints only

@@ -1,4 +1,4 @@
-name: glide
-# Bodies whose ground contact ends an episode (ET): the character's body names; [] = no contact termination;
-# null = the character's fall_contact_bodies.
+# The character's glide clip (conf/character/<name>.yaml, skills:).
+name: glide  # the character's skill of this name
+# bodies whose ground contact ends an episode ([]: none; null: the character's)
 fall_contact_bodies: null

@@ -1,5 +1,5 @@
-name: run
-# Bodies whose ground contact ends an episode (ET): the character's body names; [] = no contact termination;
-# null = the character's fall_contact_bodies. DeepMimic (pybullet_data/args/train_humanoid3d_run_args.txt):
-# --fall_contact_bodies 0-4 6-10 12-14, the humanoid's own list, and other characters use this skill too.
+# The character's run clip (conf/character/<name>.yaml, skills:), with DeepMimic's settings from
+# pybullet_data/args/train_humanoid3d_run_args.txt.
+name: run  # the character's skill of this name
+# bodies whose ground contact ends an episode ([]: none; null: the character's); DeepMimic: 0-4 6-10 12-14 (its own)
 fall_contact_bodies: null

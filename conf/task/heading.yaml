@@ -1,35 +1,28 @@
 # @package _global_
+defaults:
+  - /schema/task/heading@task  # the schema of this task's keys (mimic.config.HeadingTaskCfg)
+  - _self_
+
 # Target heading (DeepMimic sec. 9): follow a ground direction d* at speed v* while imitating the clip.
 # r = (w_I r_I + w_G r_G) / (w_I + w_G), r_G = exp(-reward_scale * max(0, v* - v_xy . d*)^2).
 # The skill picks the clips, e.g. the walker's straight and turning gaits:
 #   python scripts/train.py task=heading skill=walk
-#   python scripts/train.py task=heading '+skill.clips=[walk_forward,turn_left0,turn_left1,turn_right0,turn_right1]'
-# The paper's imitation reward compares end effectors and the COM in the world frame, i.e. with the clip's own
-# straight path: a character that imitates the walk perfectly but along d* rotated by 45 or 90 deg from it keeps
-# only the pose and velocity terms, r_I ~ 0.75 of 1, from 0.5 s after the turn (humanoid walk; a probe that
-# rotates the clip's own states), a loss of 0.175 per step after the 0.7 weight, while ignoring d* costs
-# 0.3 (1 - r_G): less than that for turns below ~66 deg at v* = 1 m/s. With the paper's frames the policy has
-# little reason to turn, so this task compares both terms in each character's heading frame (`reward:` at the
-# end; a departure from the paper, whose frames are one override away:
-# reward.terms.end_effector.frame=world reward.terms.com.frame=world). T-Rex heading on the CPU, per sample
-# (benchmarks/CPU.md): training episode length 168 against 133 after 512k samples.
+#   python scripts/train.py task=heading 'skill.clips=[walk_forward,turn_left0,turn_left1,turn_right0,turn_right1]'
+# A departure from the paper: the end-effector and COM terms compare positions in each character's heading frame
+# (`reward:` below), so that walking the clip along d* is not penalised for leaving the clip's own path (why, with
+# its measurements: benchmarks/CPU.md, "Config choices and their measurements"). The paper's frames are one override
+# away: reward.terms.end_effector.frame=world reward.terms.com.frame=world.
 task:
   name: heading
   imitation_weight: 0.7  # w_I (paper)
   task_weight: 0.3  # w_G (paper)
-  reward_scale: 2.5  # paper
-  # v* is drawn uniformly in [speed_min, speed_max] m/s at reset and at every direction change.
-  # Measured mean root speeds of the humanoid clips: walk 0.99 m/s, walker/0walk_forward 0.99, turn_left0/1 1.00/0.89,
-  # turn_right0/1 0.79/0.85: the range brackets the straight walk so imitation and task do not pull apart.
-  speed_min: 0.9
-  speed_max: 1.1
-  # d* holds for a uniform time in [min, max] s per env, then turns by a uniform angle in +-max_turn_deg
-  # (180: the new direction is uniform on the circle).
-  change_interval_min_s: 2.0
-  change_interval_max_s: 8.0
-  max_turn_deg: 90.0
-  # At reset d* = reference root heading + uniform(+-reset_heading_range_deg): the clip and the goal agree at first.
-  reset_heading_range_deg: 15.0
+  reward_scale: 2.5  # in r_G (paper)
+  speed_min: 0.9  # [m/s] v* is drawn uniformly in [speed_min, speed_max] at reset and at each direction change
+  speed_max: 1.1  # [m/s] (the range brackets the humanoid clips' mean root speeds)
+  change_interval_min_s: 2.0  # [s] d* holds for a uniform time in [min, max] per env ...
+  change_interval_max_s: 8.0  # [s]
+  max_turn_deg: 90.0  # ... then turns by a uniform angle in +- this (180: a new direction uniform on the circle)
+  reset_heading_range_deg: 15.0  # at reset d* = reference root heading + uniform(+- this): clip and goal agree at first
 
 # After reward/ in conf/config.yaml's defaults, so these win over the reward config's frames.
 reward:

@@ -8,23 +8,10 @@ ignored (the env auto-resets and keeps stepping until all are done or the horizo
 from __future__ import annotations
 
 import torch
-from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-# Keys of a step's "next" entry that are not per-step info to average.
-_STANDARD_KEYS = {"observation", "reward", "done", "terminated", "truncated", "step_count"}
-
-
-def _info_keys(td: TensorDictBase, num_envs: int) -> list[str]:
-    keys = []
-    for key in td.keys():
-        if key in _STANDARD_KEYS or not isinstance(key, str):
-            continue
-        value = td.get(key)
-        if isinstance(value, torch.Tensor) and value.is_floating_point() and value.numel() == num_envs:
-            keys.append(key)
-    return keys
+from mimic.algos.step_info import step_info
 
 
 @torch.no_grad()
@@ -47,8 +34,8 @@ def _play_first_episodes(policy, env: EnvBase, horizon: int, exploration: Explor
             weight = alive.float()
             total += step["reward"].reshape(n) * weight
             length += weight
-            for key in _info_keys(step, n):
-                info_sums[key] = info_sums.get(key, torch.zeros(n, device=device)) + step[key].reshape(n) * weight
+            for key, value in step_info(step, n).items():
+                info_sums[key] = info_sums.get(key, torch.zeros(n, device=device)) + value * weight
             done = step["done"].reshape(n)
             terminated |= alive & step["terminated"].reshape(n)
             alive &= ~done
@@ -63,8 +50,8 @@ def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: 
 
     Returns ``nr`` (mean normalised return), ``episode_length`` (mean steps until the first done, ``horizon`` if
     none), ``return`` (mean undiscounted return), ``terminated_fraction`` (episodes that ended terminated), and
-    ``<key>`` for every scalar float the env writes per step besides the standard keys (averaged over each
-    episode's steps, then over episodes).
+    every number the env reports per step (``mimic.algos.step_info``: task metrics, ``reward_<term>``), averaged
+    over each episode's steps, then over episodes.
     """
     horizon = int(env.eval_horizon_steps if horizon is None else horizon)
     max_step_reward = float(env.max_step_reward if max_step_reward is None else max_step_reward)

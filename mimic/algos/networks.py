@@ -128,7 +128,7 @@ def action_std(actor: ProbabilisticActor) -> torch.Tensor:
 def build_actor_critic(obs_dim: int, action_dim: int, algo_cfg, action_spec=None, device=None):
     """(actor, critic, normalizer) from the ``algo`` config section, on ``device``."""
     normalizer = make_normalizer(obs_dim, algo_cfg)
-    bf16 = hidden_layers_in_bf16(algo_cfg.get("hidden_precision", HiddenPrecision.float32), device)
+    bf16 = hidden_layers_in_bf16(algo_cfg.hidden_precision, device)
     actor = make_actor(
         normalizer,
         action_dim,

@@ -6,16 +6,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import torch
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from mimic.algos.checkpoint import load_checkpoint, load_latest
 from mimic.algos.networks import build_actor_critic
+from mimic.config import run_config
 
 
 @dataclass
 class LoadedPolicy:
     checkpoint: Path
-    cfg: DictConfig  # the run's resolved config, as saved in the checkpoint
+    cfg: DictConfig  # the run's resolved config, as saved in the checkpoint (typed: mimic.config.run_config)
     actor: torch.nn.Module
     iteration: int
     samples: int
@@ -31,7 +32,7 @@ def load_policy(run_or_checkpoint: str | Path, env, device=None) -> LoadedPolicy
         path, state = target, load_checkpoint(target, map_location="cpu")
     else:
         raise FileNotFoundError(f"no run directory or checkpoint at {target}")
-    cfg = OmegaConf.create(state["config"])
+    cfg = run_config(state["config"])
     obs_dim = env.observation_spec["observation"].shape[-1]
     action_dim = env.action_spec.shape[-1]
     actor, _, _ = build_actor_critic(obs_dim, action_dim, cfg.algo, action_spec=env.action_spec,
@@ -42,9 +43,9 @@ def load_policy(run_or_checkpoint: str | Path, env, device=None) -> LoadedPolicy
 
 
 def saved_config(run_or_checkpoint: str | Path) -> DictConfig:
-    """Just the resolved config of a run (to build its env before the policy)."""
+    """Just the resolved config of a run, typed (to build its env before the policy)."""
     target = Path(run_or_checkpoint)
     if not target.exists():
         raise FileNotFoundError(f"no run directory or checkpoint at {target}")
     state = load_latest(target, map_location="cpu")[1] if target.is_dir() else load_checkpoint(target, "cpu")
-    return OmegaConf.create(state["config"])
+    return run_config(state["config"])

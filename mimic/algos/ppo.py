@@ -28,7 +28,7 @@ def make_loss(actor, critic, algo_cfg) -> ClipPPOLoss:
         loss_critic_type=algo_cfg.loss_critic_type,
         normalize_advantage=algo_cfg.normalize_advantage,
     )
-    # deactivate_vmap: two plain critic calls measured faster than the vmapped one (notes/torchrl.md).
+    # deactivate_vmap: two plain critic calls measured faster than the vmapped one.
     loss.make_value_estimator(
         _ESTIMATORS[as_member(Estimator, algo_cfg.estimator)],
         gamma=algo_cfg.gamma,

@@ -50,11 +50,12 @@ from mimic.algos.checkpoint import (
     save_checkpoint,
     set_aside_newer,
 )
-from mimic.algos.distributed import SingleProcess, agreed_choice, update_normalizer
+from mimic.algos.distributed import SingleProcess, agreed_choice, mean_over_ranks, update_normalizer
 from mimic.algos.evaluate import evaluate
 from mimic.algos.logger import RunLogger
 from mimic.algos.networks import OBS_KEY, build_actor_critic, hidden_layers_in_bf16
 from mimic.algos.ppo import PPOUpdater, compute_advantages, make_loss, make_optimizer
+from mimic.algos.step_info import reward_term_means
 from mimic.config import (
     HiddenPrecision,
     budget_reached,
@@ -136,7 +137,7 @@ class Trainer:
 
         rank_seed = int(cfg.seed) + self.ctx.rank
         seed_everything(rank_seed)
-        # Decaying states reach denormal floats, which made CPU physics steps ~5x slower (notes/torchrl.md).
+        # Decaying states reach denormal floats, which made CPU physics steps ~5x slower.
         torch.set_flush_denormal(True)
         t_build = time.perf_counter()
         self._say(f"building {cfg.env.num_envs} training envs of {self._problem()} on {cfg.env.device} ...")
@@ -150,7 +151,7 @@ class Trainer:
         # `auto` becomes what this machine resolves it to, so that the checkpoint's config makes replay and
         # evaluation elsewhere compute the policy in the precision it was trained in.
         cfg.algo.hidden_precision = (HiddenPrecision.bfloat16 if hidden_layers_in_bf16(
-            cfg.algo.get("hidden_precision", HiddenPrecision.float32), self.device) else HiddenPrecision.float32)
+            cfg.algo.hidden_precision, self.device) else HiddenPrecision.float32)
         self.actor, self.critic, self.normalizer = build_actor_critic(
             obs_dim, action_dim, cfg.algo, action_spec=self.env.action_spec, device=self.device
         )
@@ -363,6 +364,7 @@ class Trainer:
             "wall_s": self.wall_time,
             "samples_per_s": frames / (t2 - t0),
             **episodes,
+            **mean_over_ranks(reward_term_means(data), self.ctx),  # reward_<term>: the env's reward terms
             **losses,
             "time_collect_s": t1 - t0,
             "time_update_s": t2 - t1,

@@ -21,9 +21,10 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import OmegaConf
 
 from mimic import ASSETS_DIR, CONF_DIR, PROJECT_ROOT
+from mimic.config import CharacterCfg, JointCfg, typed_section
 from mimic.errors import ConfigError
 from mimic.motion.clip import CLIP_LAYOUTS
 from mimic.motion.skeleton import JOINT_COORDS, JOINT_DOFS, Skeleton
@@ -32,9 +33,6 @@ CHARACTER_CONF_DIR = CONF_DIR / "character"
 
 JOINT_ACTIONS = {"ball": 4, "hinge": 1}  # the paper's axis-angle targets for balls
 
-_REQUIRED_KEYS = ("name", "mjcf", "clip_layout", "clip_joints", "joints", "end_effectors",
-                  "fall_contact_bodies", "skills")
-_GAIN_KEYS = ("kp", "kd", "torque_limit", "limits")
 
 
 def parse_mjcf(path: Path) -> Skeleton:
@@ -191,29 +189,28 @@ def available_characters() -> list[str]:
     return sorted(p.stem for p in CHARACTER_CONF_DIR.glob("*.yaml"))
 
 
-def load_character(name_or_cfg: str | Mapping[str, Any]) -> Character:
+def load_character(name_or_cfg: str | Mapping[str, Any] | CharacterCfg) -> Character:
     """Build a :class:`Character` from a name (``conf/character/<name>.yaml``) or an already composed config
-    (a dict or an OmegaConf ``DictConfig``, as Hydra passes it)."""
+    (a :class:`CharacterCfg`, a dict or an OmegaConf ``DictConfig``, as Hydra passes it)."""
     if isinstance(name_or_cfg, str):
         path = CHARACTER_CONF_DIR / f"{name_or_cfg}.yaml"
         if not path.is_file():
             raise ConfigError(f"unknown character '{name_or_cfg}' (available: {available_characters()})")
-        cfg = OmegaConf.to_container(OmegaConf.load(path), resolve=True)
-    elif isinstance(name_or_cfg, DictConfig):
-        cfg = OmegaConf.to_container(name_or_cfg, resolve=True)
-    elif isinstance(name_or_cfg, Mapping):
-        cfg = dict(name_or_cfg)
+        cfg = OmegaConf.load(path)
+    elif isinstance(name_or_cfg, (Mapping, CharacterCfg)):
+        cfg = name_or_cfg
     else:
         raise TypeError(f"load_character takes a name or a config mapping, not {type(name_or_cfg).__name__}")
     return character_from_config(cfg)
 
 
-def character_from_config(cfg: Mapping[str, Any]) -> Character:
-    label = f"character config '{cfg.get('name', '?')}'"
-    for key in _REQUIRED_KEYS:
-        if key not in cfg:
-            raise ValueError(f"{label}: missing key '{key}'")
-    mjcf_path = Path(cfg["mjcf"])
+def character_from_config(cfg: Mapping[str, Any] | CharacterCfg) -> Character:
+    """A :class:`Character` of a config (checked against :class:`mimic.config.CharacterCfg`: types, keys, bounds;
+    what types cannot say, how the config fits the MJCF, is checked here)."""
+    if not isinstance(cfg, CharacterCfg):
+        cfg = typed_section(cfg, CharacterCfg, "character")
+    label = f"character config '{cfg.name}'"
+    mjcf_path = Path(cfg.mjcf)
     if not mjcf_path.is_absolute():
         mjcf_path = PROJECT_ROOT / mjcf_path
     if not mjcf_path.is_file():
@@ -227,29 +224,28 @@ def character_from_config(cfg: Mapping[str, Any]) -> Character:
         raise ValueError(f"{label}: mjcf: the joints of bodies {unnamed} have no name; the YAML refers to joints by name")
     joint_names = tuple(n for _, n, _ in actuated)
     joint_types = tuple(t for _, _, t in actuated)
-    gains = _validated_gains(cfg["joints"], joint_names, label)
+    gains = _validated_gains(cfg.joints, joint_names, label)
 
     coord_starts, dof_starts, action_starts = [], [], []
     coord, dof, action = JOINT_COORDS["free"], JOINT_DOFS["free"], 0
     kp, kd, torque_limit, armature = [], [], [], []
-    default_armature = float(cfg.get("armature", 0.0))
     for name, kind in zip(joint_names, joint_types):
         coord_starts.append(coord)
         dof_starts.append(dof)
         action_starts.append(action)
         coord, dof, action = coord + JOINT_COORDS[kind], dof + JOINT_DOFS[kind], action + JOINT_ACTIONS[kind]
         n = JOINT_DOFS[kind]
-        kp += [gains[name]["kp"]] * n
-        kd += [gains[name]["kd"]] * n
-        torque_limit += [gains[name]["torque_limit"]] * n
-        armature += [float(cfg["joints"][name].get("armature", default_armature))] * n
+        kp += [gains[name].kp] * n
+        kd += [gains[name].kd] * n
+        torque_limit += [gains[name].torque_limit] * n
+        armature += [cfg.armature if gains[name].armature is None else gains[name].armature] * n
 
-    layout = cfg["clip_layout"]
+    layout = cfg.clip_layout
     if layout not in CLIP_LAYOUTS:
         raise ValueError(f"{label}: clip_layout: unknown layout '{layout}' (known: {sorted(CLIP_LAYOUTS)})")
 
     return Character(
-        name=str(cfg["name"]),
+        name=cfg.name,
         mjcf_path=mjcf_path.resolve(),
         clip_layout=layout,
         structure=structure,
@@ -260,21 +256,22 @@ def character_from_config(cfg: Mapping[str, Any]) -> Character:
         joint_coord_starts=tuple(coord_starts),
         joint_dof_starts=tuple(dof_starts),
         joint_action_starts=tuple(action_starts),
-        joint_limits=torch.tensor([gains[n]["limits"] for n in joint_names], dtype=torch.float32),
+        joint_limits=torch.tensor([gains[n].limits for n in joint_names], dtype=torch.float32),
         kp=torch.tensor(kp, dtype=torch.float32),
         kd=torch.tensor(kd, dtype=torch.float32),
         torque_limit=torch.tensor(torque_limit, dtype=torch.float32),
         armature=torch.tensor(armature, dtype=torch.float32),
-        end_effector_ids=_body_ids(cfg["end_effectors"], "end_effectors", structure, label),
-        fall_contact_body_ids=_body_ids(cfg["fall_contact_bodies"], "fall_contact_bodies", structure, label),
-        clip_joint_map=_clip_joint_map(cfg["clip_joints"], layout, joint_names, joint_types, label),
-        skills=_validated_skills(cfg["skills"], label),
+        end_effector_ids=_body_ids(cfg.end_effectors, "end_effectors", structure, label),
+        fall_contact_body_ids=_body_ids(cfg.fall_contact_bodies, "fall_contact_bodies", structure, label),
+        clip_joint_map=_clip_joint_map(cfg.clip_joints, layout, joint_names, joint_types, label),
+        skills=dict(cfg.skills),
     )
 
 
-def _validated_gains(joints_cfg: Mapping, joint_names: tuple[str, ...], label: str) -> dict[str, dict]:
-    if not isinstance(joints_cfg, Mapping):
-        raise ValueError(f"{label}: joints: expected a mapping joint -> {{{', '.join(_GAIN_KEYS)}}}")
+def _validated_gains(joints_cfg: Mapping[str, JointCfg], joint_names: tuple[str, ...],
+                     label: str) -> dict[str, JointCfg]:
+    """The gains of every actuated joint, in MJCF order: the config must name exactly those joints, each with
+    limits [lo, hi], lo < hi."""
     for name in joints_cfg:
         if name not in joint_names:
             raise ValueError(f"{label}: joints.{name}: not an actuated joint of the MJCF "
@@ -284,17 +281,9 @@ def _validated_gains(joints_cfg: Mapping, joint_names: tuple[str, ...], label: s
         if name not in joints_cfg:
             raise ValueError(f"{label}: joints.{name}: missing gains for actuated MJCF joint '{name}'")
         entry = joints_cfg[name]
-        for key in _GAIN_KEYS:
-            if key not in entry:
-                raise ValueError(f"{label}: joints.{name}.{key}: missing")
-        for key in ("kp", "kd", "torque_limit"):
-            if float(entry[key]) < 0.0:
-                raise ValueError(f"{label}: joints.{name}.{key}: must be >= 0, got {entry[key]}")
-        limits = [float(v) for v in entry["limits"]]
-        if len(limits) != 2 or not limits[0] < limits[1]:
-            raise ValueError(f"{label}: joints.{name}.limits: expected [lo, hi] with lo < hi, got {entry['limits']}")
-        gains[name] = {"kp": float(entry["kp"]), "kd": float(entry["kd"]),
-                       "torque_limit": float(entry["torque_limit"]), "limits": limits}
+        if len(entry.limits) != 2 or not entry.limits[0] < entry.limits[1]:
+            raise ValueError(f"{label}: joints.{name}.limits: expected [lo, hi] with lo < hi, got {entry.limits}")
+        gains[name] = entry
     return gains
 
 
@@ -327,9 +316,3 @@ def _clip_joint_map(clip_joints: Mapping, layout: str, joint_names: tuple[str, .
             raise ValueError(f"{label}: clip_joints.{clip_joint}: '{joint}' is already driven by another clip joint")
         mapping[clip_joint] = j
     return mapping
-
-
-def _validated_skills(skills: Mapping, label: str) -> dict[str, str]:
-    if not isinstance(skills, Mapping):
-        raise ValueError(f"{label}: skills: expected a mapping skill -> clip name or path")
-    return {str(skill): str(clip) for skill, clip in skills.items()}

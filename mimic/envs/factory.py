@@ -2,30 +2,32 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
+from mimic.config import EnvCfg, RewardCfg, SkillCfg, TaskCfg, typed_section
 from mimic.envs.character import Character, load_character
-from mimic.envs.mimic_env import EnvSettings, MimicEnv
+from mimic.envs.mimic_env import MimicEnv
 from mimic.envs.tasks import make_task
 from mimic.errors import ConfigError
 from mimic.motion.clip import CLIP_LAYOUTS, load_clip
 from mimic.motion.library import MotionLibrary
 
 
-def _plain(cfg: Any) -> Any:
-    return OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
+def _skill(skill: SkillCfg | Mapping) -> SkillCfg:
+    return skill if isinstance(skill, SkillCfg) else typed_section(skill, SkillCfg, "skill")
 
 
-def skill_clips(character: Character, skill: Mapping[str, Any]) -> list[str]:
+def skill_clips(character: Character, skill: SkillCfg | Mapping) -> list[str]:
     """Clip files of a skill config: ``name`` resolves through the character's own skill table (``skill=walk``
     means that character's walk); ``clips`` (a list of skill names or clip files) overrides it for multi-clip
     skills. Anything else is an error that lists the character's skills."""
-    entries = skill.get("clips") or [skill["name"]]
-    key = "skill.clips" if skill.get("clips") else "skill.name"
+    skill = _skill(skill)
+    entries = skill.clips or [skill.name]
+    key = "skill.clips" if skill.clips else "skill.name"
     files = []
     for entry in entries:
         path = Path(str(entry))
@@ -42,14 +44,14 @@ def skill_clips(character: Character, skill: Mapping[str, Any]) -> list[str]:
     return files
 
 
-def skill_fall_contact_body_ids(character: Character, skill: Mapping[str, Any]) -> tuple[int, ...]:
+def skill_fall_contact_body_ids(character: Character, skill: SkillCfg | Mapping) -> tuple[int, ...]:
     """Bodies whose ground contact ends an episode of this skill (early termination): the skill config's
-    ``fall_contact_bodies`` (body names of the character; ``[]`` = no contact termination) or, when it is absent
-    or null, the character's own ``fall_contact_bodies``."""
-    bodies = skill.get("fall_contact_bodies")
-    if bodies is None:
+    ``fall_contact_bodies`` (body names of the character; ``[]`` = no contact termination) or, when it is null,
+    the character's own ``fall_contact_bodies``."""
+    skill = _skill(skill)
+    if skill.fall_contact_bodies is None:
         return character.fall_contact_body_ids
-    return character.body_ids(bodies, f"skill '{skill.get('name', '?')}': fall_contact_bodies")
+    return character.body_ids(list(skill.fall_contact_bodies), f"skill '{skill.name}': fall_contact_bodies")
 
 
 def build_library(character: Character, clip_files: list[str], device: str) -> MotionLibrary:
@@ -62,34 +64,19 @@ def build_library(character: Character, clip_files: list[str], device: str) -> M
 def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: bool = False,
              seed: int | None = None) -> MimicEnv:
     """The training env of ``cfg`` or, with ``eval_mode``, its evaluation twin: no RSI, every episode from the
-    clip start, episodes as long as the evaluation horizon, ET as configured (so a fall ends the episode)."""
-    env_cfg = _plain(cfg["env"])
-    character = load_character(_plain(cfg["character"]))
-    skill = _plain(cfg["skill"])
-    library = build_library(character, skill_clips(character, skill), env_cfg["device"])
-    fall_contact_body_ids = skill_fall_contact_body_ids(character, skill)
-    settings = EnvSettings(
-        num_envs=int(num_envs if num_envs is not None else env_cfg["num_envs"]),
-        device=env_cfg["device"],
-        rsi=bool(env_cfg["rsi"]) and not eval_mode,
-        et=bool(env_cfg["et"]),
-        policy_hz=float(env_cfg["policy_hz"]),
-        substeps=int(env_cfg["substeps"]),
-        time_limit_s=float(env_cfg["eval_horizon_s"] if eval_mode else env_cfg["time_limit_s"]),
-        eval_horizon_s=float(env_cfg["eval_horizon_s"]),
-        layout=env_cfg["layout"],
-        shard_size=int(env_cfg["shard_size"]),
-        sim_threads=int(env_cfg.get("sim_threads", 1)),
-        solver_iterations=env_cfg.get("solver_iterations"),
-        solver_ls_iterations=env_cfg.get("solver_ls_iterations"),
-        njmax=int(env_cfg.get("njmax", 200)),
-        nconmax=int(env_cfg.get("nconmax", 100)),
-        reference_action_obs=bool(env_cfg.get("reference_action_obs", False)),
-        residual_action=bool(env_cfg.get("residual_action", False)),
-        seed=int(seed if seed is not None else cfg.get("seed", 0)),
-    )
-    task_cfg = _plain(cfg.get("task")) or {"name": "none"}
-    task = make_task(task_cfg, character, settings)
-    weights = (float(task_cfg.get("imitation_weight", 0.7)), float(task_cfg.get("task_weight", 0.3)))
-    return MimicEnv(character, library, _plain(cfg["reward"]), settings, task=task, task_weights=weights,
-                    fall_contact_body_ids=fall_contact_body_ids)
+    clip start, episodes as long as the evaluation horizon, ET as configured (so a fall ends the episode). Each
+    section of ``cfg`` is checked against its schema (mimic.config)."""
+    env_cfg = typed_section(cfg["env"], EnvCfg, "env")
+    if num_envs is not None:
+        env_cfg = dataclasses.replace(env_cfg, num_envs=int(num_envs))
+    if eval_mode:
+        env_cfg = dataclasses.replace(env_cfg, rsi=False, time_limit_s=env_cfg.eval_horizon_s)
+    character = load_character(cfg["character"])
+    skill = _skill(cfg["skill"])
+    library = build_library(character, skill_clips(character, skill), env_cfg.device)
+    task_cfg = typed_section(cfg["task"], TaskCfg, "task")
+    task = make_task(task_cfg, character, env_cfg)
+    weights = (task_cfg.imitation_weight, task_cfg.task_weight) if task is not None else None
+    return MimicEnv(character, library, typed_section(cfg["reward"], RewardCfg, "reward"), env_cfg,
+                    seed=int(seed if seed is not None else cfg["seed"]), task=task, task_weights=weights,
+                    fall_contact_body_ids=skill_fall_contact_body_ids(character, skill))

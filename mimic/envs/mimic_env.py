@@ -13,13 +13,13 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
 
 import torch
 from tensordict import TensorDict
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
+from mimic.config import EnvCfg, RewardCfg
 from mimic.envs.actions import ActionMap
 from mimic.envs.character import Character
 from mimic.envs.joint_layout import JointLayout
@@ -31,36 +31,6 @@ from mimic.motion.library import MotionLibrary
 from mimic.motion.state import CharacterState
 
 
-@dataclass(frozen=True)
-class EnvSettings:
-    """Everything about an episode that is not the character, the clips or the task."""
-
-    num_envs: int
-    device: str = "cpu"
-    rsi: bool = True
-    et: bool = True
-    policy_hz: float = 30.0
-    substeps: int = 8
-    time_limit_s: float = 20.0
-    eval_horizon_s: float = 10.0  # evaluation episode length for looping clips
-    layout: str = "auto"
-    shard_size: int = 32
-    sim_threads: int = 1
-    solver_iterations: int | None = None  # MuJoCo solver caps (None: Newton's defaults, 100 / 50)
-    solver_ls_iterations: int | None = None
-    njmax: int = 200  # MuJoCo-Warp constraint rows per world
-    nconmax: int = 100  # MuJoCo-Warp contacts per world
-    max_body_speed: float = 100.0  # m/s; faster than this is a physics failure, not motion
-    # Append to the observation the normalized action whose PD targets are the reference pose one policy step
-    # ahead (MimicKit-style target observations, in action units). The paper gives the policy only the phase,
-    # so it must learn phase -> pose by itself; this feature turns that into copying an input (not in the paper).
-    reference_action_obs: bool = False
-    # The policy's action is an offset from that reference action (clamped to [-1, 1] after the sum), so the
-    # untrained policy already tracks the clip open-loop and learning is about corrections (not in the paper).
-    residual_action: bool = False
-    seed: int = 0
-
-
 class MimicEnv(EnvBase):
     """Batched DeepMimic environment (batch_size ``[num_envs]``)."""
 
@@ -70,14 +40,19 @@ class MimicEnv(EnvBase):
         self,
         character: Character,
         library: MotionLibrary,
-        reward_cfg,
-        settings: EnvSettings,
+        reward_cfg: RewardCfg,
+        settings: EnvCfg,
+        *,
+        seed: int,
         task: Task | None = None,
-        task_weights: tuple[float, float] = (0.7, 0.3),
+        task_weights: tuple[float, float] | None = None,
         fall_contact_body_ids: tuple[int, ...] | None = None,
     ):
-        """``fall_contact_body_ids``: bodies whose ground contact ends an episode under ET (a skill's own list,
+        """``task_weights``: (w_I, w_G) of the task's reward mix, given with a ``task``.
+        ``fall_contact_body_ids``: bodies whose ground contact ends an episode under ET (a skill's own list,
         see ``factory.skill_fall_contact_body_ids``); None = the character's ``fall_contact_body_ids``, () = none."""
+        if task is not None and task_weights is None:
+            raise ValueError("a task needs its task_weights (w_I, w_G)")
         device = torch.device(settings.device)
         n = settings.num_envs
         super().__init__(device=device, batch_size=torch.Size([n]))
@@ -115,18 +90,26 @@ class MimicEnv(EnvBase):
         # The last observation of every env: a partial reset recomputes only the rows of the envs it restarts.
         self._last_obs: torch.Tensor | None = None
         self.rng = torch.Generator(device=device)
-        self.rng.manual_seed(settings.seed)
+        self.rng.manual_seed(seed)
 
         obs_dim = mimic_observation_dim(character.num_bodies) + (task.goal_dim if task is not None else 0)
         if settings.reference_action_obs:
             obs_dim += self.action_map.action_dim
         # Per-step task metrics (e.g. heading error) travel as info keys so evaluation can average them.
         self.metric_names = tuple(getattr(task, "metric_names", ())) if task is not None else ()
+        # Every step's reward terms travel under "reward_terms": each imitation term's reward before weighting,
+        # the weighted imitation total and, with a task, the task reward (the logs and the evaluation read them).
+        with_task = ("task",) if task is not None else ()
+        self.reward_term_names = (*self.imitation_reward.weights, "imitation", *with_task)
+        if len(set(self.reward_term_names)) != len(self.reward_term_names):
+            raise ValueError(f"reward terms may not be called 'imitation' or 'task': {self.reward_term_names}")
         self.observation_spec = Composite(
             observation=Unbounded((n, obs_dim), device=device),
             fell=Categorical(2, (n, 1), dtype=torch.bool, device=device),
             sim_failure=Categorical(2, (n, 1), dtype=torch.bool, device=device),
             **{k: Unbounded((n, 1), device=device) for k in self.metric_names},
+            reward_terms=Composite({k: Unbounded((n, 1), device=device) for k in self.reward_term_names},
+                                   shape=(n,), device=device),
             shape=(n,),
             device=device,
         )
@@ -225,6 +208,7 @@ class MimicEnv(EnvBase):
         return TensorDict(
             observation=self._observe(state, env_ids if partial else None),
             **self._metrics(state),
+            reward_terms=self._reward_terms({k: torch.zeros(n, device=self.device) for k in self.reward_term_names}),
             fell=false.clone(),
             sim_failure=false.clone(),
             done=false.clone(),
@@ -270,9 +254,11 @@ class MimicEnv(EnvBase):
         state = self.sim.get_state()
 
         failed = ~state.is_finite() | (state.body_lin_vel.norm(dim=-1).amax(-1) > self.settings.max_body_speed)
-        reward, _ = self.imitation_reward(state, ref)
+        reward, terms = self.imitation_reward(state, ref)
+        terms["imitation"] = reward
         if self.task is not None:
-            reward = task_mix(reward, self.task.reward(state), *self.task_weights)
+            terms["task"] = self.task.reward(state)
+            reward = task_mix(reward, terms["task"], *self.task_weights)
         if self.settings.et and self.fall_contact_body_ids:
             fell = self.sim.ground_contacts().any(-1)
         else:
@@ -292,12 +278,14 @@ class MimicEnv(EnvBase):
             bad = failed.nonzero().squeeze(-1)
             self.sim_failures += int(bad.numel())
             reward = torch.where(failed, torch.zeros_like(reward), reward)
+            terms = {name: torch.where(failed, torch.zeros_like(value), value) for name, value in terms.items()}
             obs = torch.where(failed[:, None], torch.zeros_like(obs), obs)
             self._reset_envs(bad)
         return TensorDict(
             observation=obs,
             **metrics,
             reward=reward.unsqueeze(-1),
+            reward_terms=self._reward_terms(terms),
             fell=fell.unsqueeze(-1),
             sim_failure=failed.unsqueeze(-1),
             done=(terminated | truncated).unsqueeze(-1),
@@ -306,6 +294,11 @@ class MimicEnv(EnvBase):
             batch_size=self.batch_size,
             device=self.device,
         )
+
+    def _reward_terms(self, terms: dict[str, torch.Tensor]) -> TensorDict:
+        """The step's "reward_terms" entry: ``terms`` (name -> [N]) as [N, 1] values."""
+        return TensorDict({name: terms[name].unsqueeze(-1) for name in self.reward_term_names},
+                          batch_size=self.batch_size, device=self.device)
 
     def _metrics(self, state: CharacterState) -> dict[str, torch.Tensor]:
         if not self.metric_names:

@@ -1,6 +1,11 @@
 """DeepMimic's imitation reward as pure batched functions of two ``CharacterState`` s (simulated vs reference
 at the same time). Every term is an error ``err >= 0`` turned into a reward by ``exp(-scale * err)``.
 
+The terms come from the registry :data:`REWARD_TERMS` (name -> term function); :class:`ImitationReward` combines
+the ones a reward config names under ``terms:``. Adding a term is one function here, one entry in the registry and
+one in ``conf/reward/*.yaml``. MimicEnv reports every term's value per step (its ``reward_terms`` entry), which
+the logs and the evaluation record as ``reward_<term>``.
+
 Two configurations live in ``conf/reward/``: ``paper.yaml`` (Peng et al. 2018, eq. 5-9) and
 ``deepmimic_release.yaml`` (the released code's constants). Deliberate departures from the released code and
 its pybullet port:
@@ -13,12 +18,17 @@ its pybullet port:
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import torch
 
+from mimic.config import RewardCfg, RewardTermCfg, typed_section
 from mimic.envs.joint_layout import JointLayout
+from mimic.errors import ConfigError
 from mimic.motion.rotations import heading_quat_inv, quat_diff_angle, quat_rotate
 from mimic.motion.state import CharacterState
 
@@ -32,13 +42,11 @@ __all__ = [
     "end_effector_error",
     "com_error",
     "root_error",
-    "pose_reward",
-    "velocity_reward",
-    "end_effector_reward",
-    "com_reward",
-    "root_reward",
+    "TermInputs",
+    "REWARD_TERMS",
+    "reward_term",
+    "term_options",
     "ImitationReward",
-    "imitation_reward",
     "task_mix",
 ]
 
@@ -107,7 +115,7 @@ def velocity_error(
 def end_effector_positions(
     state: CharacterState,
     ee_ids: torch.Tensor,
-    frame: str = "world",
+    frame: str,
     ground_height: torch.Tensor | float = 0.0,
 ) -> torch.Tensor:
     """[N, E, 3] end-effector body origins.
@@ -140,8 +148,8 @@ def end_effector_error(
     sim: CharacterState,
     ref: CharacterState,
     ee_ids: torch.Tensor,
-    frame: str = "world",
-    reduce: str = "sum",
+    frame: str,
+    reduce: str,
     sim_ground_height: torch.Tensor | float = 0.0,
 ) -> torch.Tensor:
     """[N] sum (paper) or mean (released code) over end effectors of |p_sim - p_ref|^2. The reference
@@ -160,9 +168,9 @@ def end_effector_error(
 def com_error(
     sim: CharacterState,
     ref: CharacterState,
-    position_weight: float = 1.0,
-    velocity_weight: float = 0.0,
-    frame: str = "world",
+    position_weight: float,
+    velocity_weight: float,
+    frame: str,
     sim_ground_height: torch.Tensor | float = 0.0,
 ) -> torch.Tensor:
     """[N] position_weight |delta p_com|^2 + velocity_weight |delta v_com|^2. The paper uses the position (1, 0);
@@ -190,10 +198,10 @@ def com_error(
 def root_error(
     sim: CharacterState,
     ref: CharacterState,
-    position_weight: float = 1.0,
-    rotation_weight: float = 0.1,
-    lin_vel_weight: float = 0.01,
-    ang_vel_weight: float = 0.001,
+    position_weight: float,
+    rotation_weight: float,
+    lin_vel_weight: float,
+    ang_vel_weight: float,
 ) -> torch.Tensor:
     """[N] the released code's root term: |dp|^2 + 0.1 theta^2 + 0.01 |dv|^2 + 0.001 |dw|^2 (world frame,
     theta the shortest-arc angle between the root orientations)."""
@@ -204,41 +212,82 @@ def root_error(
     return position_weight * dp + rotation_weight * theta.square() + lin_vel_weight * dv + ang_vel_weight * dw
 
 
-# ---------------------------------------------------------------------------------------------- rewards
+# ---------------------------------------------------------------------------------------------- terms
+# A reward term: ``term(sim, ref, inputs, sim_ground_height, **options) -> err [N] >= 0``, rewarded as
+# exp(-scale * err). Its keyword-only parameters are its options, which its entry in conf/reward/*.yaml must set
+# (besides weight and scale); an option name no term had before also gets a field in mimic.config.RewardTermCfg.
 
 
-def pose_reward(sim, ref, layout, scale: float = 2.0, joint_weights=None, root_weight: float = 0.0):
-    return exp_reward(pose_error(sim, ref, layout, joint_weights, root_weight), scale)
+@dataclass(frozen=True)
+class TermInputs:
+    """What the terms need besides the two states, resolved once per character (on the env's device)."""
+
+    layout: JointLayout
+    end_effector_ids: torch.Tensor  # [E] body indices
+    joint_weights: torch.Tensor | None  # [J] in the layout's order; None: every joint weighs 1
+    root_weight: float  # weight of the root's rotation in the pose and velocity terms
 
 
-def velocity_reward(sim, ref, layout, scale: float = 0.1, joint_weights=None, root_weight: float = 0.0):
-    return exp_reward(velocity_error(sim, ref, layout, joint_weights, root_weight), scale)
+def pose_term(sim, ref, inputs: TermInputs, sim_ground_height) -> torch.Tensor:
+    return pose_error(sim, ref, inputs.layout, inputs.joint_weights, inputs.root_weight)
 
 
-def end_effector_reward(sim, ref, ee_ids, scale: float = 40.0, frame="world", reduce="sum", sim_ground_height=0.0):
-    return exp_reward(end_effector_error(sim, ref, ee_ids, frame, reduce, sim_ground_height), scale)
+def velocity_term(sim, ref, inputs: TermInputs, sim_ground_height) -> torch.Tensor:
+    return velocity_error(sim, ref, inputs.layout, inputs.joint_weights, inputs.root_weight)
 
 
-def com_reward(sim, ref, scale: float = 10.0, position_weight: float = 1.0, velocity_weight: float = 0.0):
-    return exp_reward(com_error(sim, ref, position_weight, velocity_weight), scale)
+def end_effector_term(sim, ref, inputs: TermInputs, sim_ground_height, *, frame: str, reduce: str) -> torch.Tensor:
+    return end_effector_error(sim, ref, inputs.end_effector_ids, frame, reduce, sim_ground_height)
 
 
-def root_reward(sim, ref, scale: float = 5.0, **weights):
-    return exp_reward(root_error(sim, ref, **weights), scale)
+def com_term(sim, ref, inputs: TermInputs, sim_ground_height, *, position_weight: float, velocity_weight: float,
+             frame: str) -> torch.Tensor:
+    return com_error(sim, ref, position_weight, velocity_weight, frame, sim_ground_height)
+
+
+def root_term(sim, ref, inputs: TermInputs, sim_ground_height, *, position_weight: float, rotation_weight: float,
+              lin_vel_weight: float, ang_vel_weight: float) -> torch.Tensor:
+    return root_error(sim, ref, position_weight, rotation_weight, lin_vel_weight, ang_vel_weight)
+
+
+RewardTerm = Callable[..., torch.Tensor]
+
+# Term name (its key under ``terms:`` in conf/reward/*.yaml) -> its function.
+REWARD_TERMS: dict[str, RewardTerm] = {
+    "pose": pose_term,
+    "velocity": velocity_term,
+    "end_effector": end_effector_term,
+    "com": com_term,
+    "root": root_term,
+}
+
+
+def reward_term(name: str) -> RewardTerm:
+    """The term called ``name``; a ConfigError listing the known terms if there is none."""
+    if name not in REWARD_TERMS:
+        raise ConfigError(f"reward.terms.{name}: unknown reward term '{name}' (known terms: {sorted(REWARD_TERMS)})")
+    return REWARD_TERMS[name]
+
+
+def term_options(term: RewardTerm) -> tuple[str, ...]:
+    """The options a term takes: its keyword-only parameters."""
+    return tuple(p.name for p in inspect.signature(term).parameters.values() if p.kind is p.KEYWORD_ONLY)
+
+
+def _options_of(name: str, term_cfg: RewardTermCfg) -> dict[str, Any]:
+    """The options ``term_cfg`` sets for term ``name``: exactly the ones the term takes (a ConfigError otherwise)."""
+    takes = term_options(reward_term(name))
+    given = {k: v for k, v in dataclasses.asdict(term_cfg).items() if k not in ("weight", "scale") and v is not None}
+    extra = sorted(set(given) - set(takes))
+    missing = [k for k in takes if k not in given]
+    if extra or missing:
+        problems = ([f"takes no option {extra}"] if extra else []) + ([f"needs option {missing}"] if missing else [])
+        raise ConfigError(f"reward.terms.{name}: the {name} term {' and '.join(problems)} (its options: "
+                          f"{list(takes) or 'none besides weight and scale'})")
+    return given
 
 
 # ---------------------------------------------------------------------------------------------- combined
-
-# Keys a term accepts in the YAML besides weight and scale.
-_TERM_OPTIONS = {
-    "pose": set(),
-    "velocity": set(),
-    "end_effector": {"frame", "reduce"},
-    "com": {"position_weight", "velocity_weight", "frame"},
-    "root": {"position_weight", "rotation_weight", "lin_vel_weight", "ang_vel_weight"},
-}
-
-ErrorFn = Callable[[CharacterState, CharacterState, "torch.Tensor | float"], torch.Tensor]
 
 
 def _resolve_joint_weights(
@@ -249,13 +298,13 @@ def _resolve_joint_weights(
         return None, (1.0 if include_root else 0.0)
     by_name = {str(k): float(v) for k, v in dict(joint_weights).items()}
     if "root" in by_name and not include_root:
-        raise ValueError("joint_weights lists 'root' but include_root_rotation is false")
+        raise ConfigError("reward.joint_weights lists 'root' but reward.include_root_rotation is false")
     root = by_name.pop("root", 1.0) if include_root else 0.0
     unknown = sorted(set(by_name) - set(layout.names))
     missing = [n for n in layout.names if n not in by_name]
     if unknown or missing:
-        raise ValueError(
-            f"joint_weights do not match the character's joints: unknown {unknown}, missing {missing} "
+        raise ConfigError(
+            f"reward.joint_weights do not match the character's joints: unknown {unknown}, missing {missing} "
             f"(character joints: {list(layout.names)})"
         )
     return torch.tensor([by_name[n] for n in layout.names], dtype=torch.float32, device=device), root
@@ -272,73 +321,43 @@ class ImitationReward:
 
     weights: dict[str, float]
     scales: dict[str, float]
-    errors: dict[str, ErrorFn]
+    terms: dict[str, tuple[RewardTerm, dict[str, Any]]]  # name -> (its function, its options)
+    inputs: TermInputs
 
     @staticmethod
-    def from_config(cfg: Mapping, layout: JointLayout, ee_ids: torch.Tensor, device=None) -> "ImitationReward":
-        terms = cfg["terms"]
-        unknown = sorted(set(terms) - set(_TERM_OPTIONS))
-        if unknown:
-            raise ValueError(f"unknown reward terms {unknown}; known: {sorted(_TERM_OPTIONS)}")
+    def from_config(cfg: RewardCfg | Mapping, layout: JointLayout, ee_ids: torch.Tensor,
+                    device=None) -> "ImitationReward":
+        """From ``conf/reward/<name>.yaml`` (a RewardCfg, or a mapping checked against it)."""
+        cfg = cfg if isinstance(cfg, RewardCfg) else typed_section(cfg, RewardCfg, "reward")
         device = device if device is not None else layout.device
         layout = layout.to(device)
-        ee_ids = torch.as_tensor(ee_ids, dtype=torch.long, device=device)
-        joint_w, root_w = _resolve_joint_weights(
-            cfg.get("joint_weights"), bool(cfg.get("include_root_rotation", False)), layout, device
-        )
-
-        def term_fn(name: str, opts: dict) -> ErrorFn:
-            if name == "pose":
-                return lambda s, r, g: pose_error(s, r, layout, joint_w, root_w)
-            if name == "velocity":
-                return lambda s, r, g: velocity_error(s, r, layout, joint_w, root_w)
-            if name == "end_effector":
-                return lambda s, r, g: end_effector_error(s, r, ee_ids, sim_ground_height=g, **opts)
-            if name == "com":
-                return lambda s, r, g: com_error(s, r, sim_ground_height=g, **opts)
-            return lambda s, r, g: root_error(s, r, **opts)
-
-        weights, scales, errors = {}, {}, {}
-        for name, term in terms.items():
-            term = dict(term)
-            weight, scale = float(term.pop("weight")), float(term.pop("scale"))
-            bad = sorted(set(term) - _TERM_OPTIONS[name])
-            if bad:
-                raise ValueError(f"reward term {name!r}: unknown options {bad}")
-            if weight == 0.0:
+        joint_w, root_w = _resolve_joint_weights(cfg.joint_weights, cfg.include_root_rotation, layout, device)
+        inputs = TermInputs(layout, torch.as_tensor(ee_ids, dtype=torch.long, device=device), joint_w, root_w)
+        weights, scales, terms = {}, {}, {}
+        for name, term_cfg in cfg.terms.items():
+            options = _options_of(name, term_cfg)
+            if term_cfg.weight == 0.0:
                 continue
-            weights[name], scales[name], errors[name] = weight, scale, term_fn(name, term)
+            weights[name], scales[name] = float(term_cfg.weight), float(term_cfg.scale)
+            terms[name] = (reward_term(name), options)
         total = sum(weights.values())
         if total <= 0.0:
-            raise ValueError("the imitation reward needs at least one term with a positive weight")
-        return ImitationReward({k: w / total for k, w in weights.items()}, scales, errors)
+            raise ConfigError("reward.terms: the imitation reward needs at least one term with a positive weight")
+        return ImitationReward({k: w / total for k, w in weights.items()}, scales, terms, inputs)
 
     def __call__(
         self, sim: CharacterState, ref: CharacterState, sim_ground_height: torch.Tensor | float = 0.0
     ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """(total [N] in [0, 1], {term name: its reward exp(-scale*err) [N], before weighting})."""
         terms = {
-            name: exp_reward(fn(sim, ref, sim_ground_height), self.scales[name]) for name, fn in self.errors.items()
+            name: exp_reward(term(sim, ref, self.inputs, sim_ground_height, **options), self.scales[name])
+            for name, (term, options) in self.terms.items()
         }
         total = sum(self.weights[name] * r for name, r in terms.items())
         return total, terms
 
 
-def imitation_reward(
-    sim: CharacterState,
-    ref: CharacterState,
-    cfg: Mapping,
-    layout: JointLayout,
-    ee_ids: torch.Tensor,
-    sim_ground_height: torch.Tensor | float = 0.0,
-) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-    """One-off form of ``ImitationReward.from_config(cfg, layout, ee_ids)(sim, ref)``; an env should build
-    the ``ImitationReward`` once instead of resolving the config every step."""
-    fn = ImitationReward.from_config(cfg, layout, ee_ids, device=sim.root_pos.device)
-    return fn(sim, ref, sim_ground_height)
-
-
-def task_mix(r_imitation: torch.Tensor, r_task: torch.Tensor, w_imitation: float = 0.7, w_task: float = 0.3):
+def task_mix(r_imitation: torch.Tensor, r_task: torch.Tensor, w_imitation: float, w_task: float):
     """r = w_I r_I + w_G r_G (paper eq. 4), the weights divided by their sum so that the maximum stays 1."""
     total = w_imitation + w_task
     return (w_imitation * r_imitation + w_task * r_task) / total

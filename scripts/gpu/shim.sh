@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# here, after `bash ../shared/gpu/stage.sh`: the GPU image has no pybullet, so put its DeepMimic clips and a
-# getDataPath() into the last staged part (.gpu/2/pyb), which call2.sh puts on the device's PYTHONPATH.
+# here, after the GPU staging step (outside this repository) wrote .gpu/1 and .gpu/2: the GPU image has no
+# pybullet, so put its DeepMimic clips and a getDataPath() into the last staged part (.gpu/2/pyb), which call2.sh
+# puts on the device's PYTHONPATH.
 set -euo pipefail
 src=$(python -c "import pybullet_data; print(pybullet_data.getDataPath())")
 dst=.gpu/2/pyb/pybullet_data

@@ -1,22 +1,21 @@
 """Task goals layered on imitation. ``make_task`` maps ``conf/task/<name>.yaml`` to a Task (``none``: pure
-imitation, no goal)."""
+imitation, no goal); each task's keys are typed by its schema in ``mimic.config.TASK_SCHEMAS``."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
+from collections.abc import Callable
 
+from mimic.config import EnvCfg, TaskCfg
 from mimic.envs.tasks.base import Task
 from mimic.envs.tasks.heading import HeadingTask
 
-# name -> constructor(cfg, character, settings)
-_TASKS: dict[str, Any] = {"heading": HeadingTask.from_config}
+# name -> constructor(task config, character, env config)
+TASKS: dict[str, Callable[..., Task]] = {"heading": HeadingTask.from_config}
 
 
-def make_task(cfg: Mapping[str, Any], character, settings) -> Task | None:
-    name = cfg.get("name", "none")
-    if name == "none":
+def make_task(cfg: TaskCfg, character, env_cfg: EnvCfg) -> Task | None:
+    if cfg.name == "none":
         return None
-    if name not in _TASKS:
-        raise ValueError(f"task.name: unknown task '{name}' (known: {sorted(['none', *_TASKS])})")
-    return _TASKS[name](cfg, character, settings)
+    if cfg.name not in TASKS:
+        raise ValueError(f"task.name: unknown task '{cfg.name}' (known: {sorted(['none', *TASKS])})")
+    return TASKS[cfg.name](cfg, character, env_cfg)

@@ -15,11 +15,10 @@ envs at once (kept only where a change is due) so the GPU never waits on the hos
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from typing import Any
 
 import torch
 
+from mimic.config import EnvCfg, HeadingTaskCfg
 from mimic.motion.rotations import heading_angle
 from mimic.motion.state import CharacterState
 
@@ -40,7 +39,7 @@ def _wrap(angle: torch.Tensor) -> torch.Tensor:
 
 
 def heading_reward(root_lin_vel: torch.Tensor, target_angle: torch.Tensor, target_speed: torch.Tensor,
-                   scale: float = 2.5) -> torch.Tensor:
+                   scale: float) -> torch.Tensor:
     """[N] r_G = exp(-scale * max(0, v* - v_xy . d*)^2) for world velocities [N, 3] and world yaw angles [N]."""
     along = (root_lin_vel[:, :2] * _direction(target_angle).to(root_lin_vel.dtype)).sum(-1)
     shortfall = (target_speed.to(along.dtype) - along).clamp_min(0.0)
@@ -77,14 +76,13 @@ class HeadingTask:
 
     def __init__(self, num_envs: int, device: str | torch.device, policy_hz: float, *, speed_min: float,
                  speed_max: float, change_interval_min_s: float, change_interval_max_s: float,
-                 max_turn_deg: float, reset_heading_range_deg: float, reward_scale: float = 2.5):
+                 max_turn_deg: float, reset_heading_range_deg: float, reward_scale: float):
+        # The bounds of each value are its schema's (mimic.config.HeadingTaskCfg); the order of two is checked here.
         if not 0.0 <= speed_min <= speed_max:
             raise ValueError(f"task: need 0 <= speed_min <= speed_max, got {speed_min}, {speed_max}")
         if not 0.0 < change_interval_min_s <= change_interval_max_s:
             raise ValueError("task: need 0 < change_interval_min_s <= change_interval_max_s, got "
                              f"{change_interval_min_s}, {change_interval_max_s}")
-        if max_turn_deg < 0.0 or reset_heading_range_deg < 0.0 or reward_scale <= 0.0:
-            raise ValueError("task: max_turn_deg and reset_heading_range_deg must be >= 0, reward_scale > 0")
         self.num_envs, self.device, self.policy_hz = num_envs, torch.device(device), float(policy_hz)
         self.speed_min, self.speed_max = float(speed_min), float(speed_max)
         # Hold times in whole policy steps; at least one so a direction always lasts a step.
@@ -99,14 +97,12 @@ class HeadingTask:
         self.steps_to_change = torch.full((num_envs,), self.interval_max_steps, dtype=torch.long, device=self.device)
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], character, settings) -> "HeadingTask":
-        """From ``conf/task/heading.yaml`` and the env's settings (num_envs, device, policy_hz)."""
-        keys = ("speed_min", "speed_max", "change_interval_min_s", "change_interval_max_s", "max_turn_deg",
-                "reset_heading_range_deg", "reward_scale")
-        missing = [k for k in keys if k not in cfg]
-        if missing:
-            raise ValueError(f"task heading: missing keys {missing}")
-        return cls(settings.num_envs, settings.device, settings.policy_hz, **{k: float(cfg[k]) for k in keys})
+    def from_config(cls, cfg: HeadingTaskCfg, character, env_cfg: EnvCfg) -> "HeadingTask":
+        """From ``conf/task/heading.yaml`` and the env's num_envs, device and policy_hz."""
+        return cls(env_cfg.num_envs, env_cfg.device, env_cfg.policy_hz, speed_min=cfg.speed_min,
+                   speed_max=cfg.speed_max, change_interval_min_s=cfg.change_interval_min_s,
+                   change_interval_max_s=cfg.change_interval_max_s, max_turn_deg=cfg.max_turn_deg,
+                   reset_heading_range_deg=cfg.reset_heading_range_deg, reward_scale=cfg.reward_scale)
 
     # ------------------------------------------------------------------ sampling
     def _uniform(self, k: int, low: float, high: float, rng: torch.Generator) -> torch.Tensor:
