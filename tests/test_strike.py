@@ -80,11 +80,18 @@ def test_targets_lie_in_the_ball_above_min_height_and_resets_touch_only_their_en
     assert not torch.equal(task.target_pos[ids], before[ids]) and not bool(task.hit[ids].any())
 
 
-def test_bad_parameters_are_rejected():
-    with pytest.raises(ValueError, match="hit_radius"):
-        make_task(hit_radius=0.0)
-    with pytest.raises(ValueError, match="missing keys"):
-        StrikeTask.from_config({"name": "strike", "effector": "right_ankle"}, None, None)
+def test_bad_parameters_are_rejected_by_the_schema():
+    from omegaconf import OmegaConf
+
+    from mimic import CONF_DIR
+    from mimic.config import TaskCfg, typed_section
+    from mimic.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"task\.hit_radius: missing"):
+        typed_section({"name": "strike", "effector": "right_ankle"}, TaskCfg, "task")
+    strike = OmegaConf.load(CONF_DIR / "task" / "strike.yaml").task
+    with pytest.raises(ConfigError, match=r"task\.hit_radius=0\.0 is not allowed: must be > 0"):
+        typed_section(OmegaConf.merge(strike, {"hit_radius": 0.0}), TaskCfg, "task")
 
 
 # ---------------------------------------------------------------------------------------------- in the env
@@ -122,7 +129,7 @@ def test_env_with_strike_task(strike_env):
         out = env.step(td)["next"]
         state = env.sim.get_state()
         r_imitation, _ = env.imitation_reward(state, env.reference_state())
-        r_task = strike_reward(state.body_pos[:, env.task.effector], env.task.target_pos, env.task.hit)
+        r_task = strike_reward(state.body_pos[:, env.task.effector], env.task.target_pos, env.task.hit, 4.0)
         torch.testing.assert_close(out["reward"].view(-1), task_mix(r_imitation, r_task, 0.7, 0.3))
         torch.testing.assert_close(out["observation"][:, -4:], strike_goal_observation(state, env.task.target_pos,
                                                                                          env.task.hit))

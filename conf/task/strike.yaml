@@ -1,4 +1,8 @@
 # @package _global_
+defaults:
+  - /schema/task/strike@task  # the schema of this task's keys (mimic.config.StrikeTaskCfg)
+  - _self_
+
 # Strike (DeepMimic sec. 9): hit a target placed at random near the clip's own strike, e.g.
 #   python scripts/train.py skill=spinkick task=strike     python scripts/train.py skill=punch task=strike task.effector=right_wrist
 # r = (w_I r_I + w_G r_G) / (w_I + w_G); r_G = 1 once hit, else exp(-distance_scale |p_target - p_effector|^2).

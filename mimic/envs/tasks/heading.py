@@ -24,11 +24,10 @@ envs at once (kept only where a change is due) so the GPU never waits on the hos
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from typing import Any
 
 import torch
 
+from mimic.config import EnvCfg, HeadingTaskCfg
 from mimic.motion.rotations import heading_angle
 from mimic.motion.state import CharacterState
 
@@ -48,10 +47,6 @@ def _wrap(angle: torch.Tensor) -> torch.Tensor:
     return torch.atan2(torch.sin(angle), torch.cos(angle))
 
 
-REWARD_FORMS = ("paper", "vector")
-VELOCITIES = ("com", "root")
-
-
 def heading_reward(velocity: torch.Tensor, target_angle: torch.Tensor, target_speed: torch.Tensor,
                    scale: float = 2.5, form: str = "paper") -> torch.Tensor:
     """[N] r_G for world velocities [N, 3] (only xy counts) and world yaw angles [N]: ``paper``
@@ -63,7 +58,7 @@ def heading_reward(velocity: torch.Tensor, target_angle: torch.Tensor, target_sp
         return torch.exp(-scale * shortfall.square())
     if form == "vector":
         return torch.exp(-scale * (velocity[:, :2] - v_star[:, None] * d).square().sum(-1))
-    raise ValueError(f"task.reward_form must be one of {list(REWARD_FORMS)}, got {form!r}")
+    raise ValueError(f"task.reward_form must be 'paper' or 'vector', got {form!r}")
 
 
 def heading_goal_observation(root_rot: torch.Tensor, target_angle: torch.Tensor,
@@ -96,20 +91,15 @@ class HeadingTask:
 
     def __init__(self, num_envs: int, device: str | torch.device, policy_hz: float, *, speed_min: float,
                  speed_max: float, change_interval_min_s: float, change_interval_max_s: float,
-                 max_turn_deg: float, reset_heading_range_deg: float, reward_scale: float = 2.5,
-                 reward_form: str = "paper", velocity: str = "com", metric_window_s: float = 1.0,
-                 metric_settle_s: float = 1.0):
+                 max_turn_deg: float, reset_heading_range_deg: float, reward_scale: float, reward_form: str,
+                 velocity: str, metric_window_s: float, metric_settle_s: float):
+        # The bounds and choices of each value are its schema's (mimic.config.HeadingTaskCfg); the order of pairs
+        # is checked here.
         if not 0.0 <= speed_min <= speed_max:
             raise ValueError(f"task: need 0 <= speed_min <= speed_max, got {speed_min}, {speed_max}")
         if not 0.0 < change_interval_min_s <= change_interval_max_s:
             raise ValueError("task: need 0 < change_interval_min_s <= change_interval_max_s, got "
                              f"{change_interval_min_s}, {change_interval_max_s}")
-        if max_turn_deg < 0.0 or reset_heading_range_deg < 0.0 or reward_scale <= 0.0:
-            raise ValueError("task: max_turn_deg and reset_heading_range_deg must be >= 0, reward_scale > 0")
-        if reward_form not in REWARD_FORMS:
-            raise ValueError(f"task.reward_form must be one of {list(REWARD_FORMS)}, got {reward_form!r}")
-        if velocity not in VELOCITIES:
-            raise ValueError(f"task.velocity must be one of {list(VELOCITIES)}, got {velocity!r}")
         if not 0.0 < metric_window_s <= metric_settle_s:
             raise ValueError("task: need 0 < metric_window_s <= metric_settle_s (the window must not reach back "
                              f"past a direction change), got {metric_window_s}, {metric_settle_s}")
@@ -134,36 +124,24 @@ class HeadingTask:
         self.history_step = torch.zeros((), dtype=torch.long, device=self.device)
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], character, settings, library=None) -> "HeadingTask":
-        """From ``conf/task/heading.yaml`` and the env's settings (num_envs, device, policy_hz). With
-        ``speed_reference: clip`` the speeds are fractions of the skill's clips' mean ground speed (``library``'s
-        ``mean_planar_speed``, averaged over its clips), so a T-Rex (0.7 m/s) is not asked to walk at 1 m/s."""
-        keys = ("speed_min", "speed_max", "change_interval_min_s", "change_interval_max_s", "max_turn_deg",
-                "reset_heading_range_deg", "reward_scale")
-        missing = [k for k in keys if k not in cfg]
-        if missing:
-            raise ValueError(f"task heading: missing keys {missing}")
-        params = {k: float(cfg[k]) for k in keys}
-        reference = cfg.get("speed_reference", "absolute")
-        if reference == "clip":
+    def from_config(cls, cfg: HeadingTaskCfg, character, env_cfg: EnvCfg, library=None) -> "HeadingTask":
+        """From ``conf/task/heading.yaml`` and the env's num_envs, device and policy_hz. With ``speed_reference:
+        clip`` the speeds are fractions of the skill's clips' mean ground speed (``library.mean_planar_speed``,
+        averaged over its clips), so a T-Rex (0.7 m/s) is not asked to walk at 1 m/s."""
+        speed_unit = 1.0
+        if cfg.speed_reference == "clip":
             if library is None:
                 raise ValueError("task heading: speed_reference=clip needs the motion library")
-            clip_speed = float(library.mean_planar_speed.mean())
-            if clip_speed < 0.05:
-                raise ValueError(f"task heading: speed_reference=clip, but the skill's clips move "
-                                 f"{clip_speed:.3f} m/s over the ground; give speed_min/speed_max in m/s "
-                                 "(task.speed_reference=absolute)")
-            params["speed_min"] *= clip_speed
-            params["speed_max"] *= clip_speed
-        elif reference != "absolute":
-            raise ValueError(f"task.speed_reference must be 'clip' or 'absolute', got {reference!r}")
-        for key in ("reward_form", "velocity"):
-            if key in cfg:
-                params[key] = str(cfg[key])
-        for key in ("metric_window_s", "metric_settle_s"):
-            if key in cfg:
-                params[key] = float(cfg[key])
-        return cls(settings.num_envs, settings.device, settings.policy_hz, **params)
+            speed_unit = float(library.mean_planar_speed.mean())
+            if speed_unit < 0.05:
+                raise ValueError(f"task heading: speed_reference=clip, but the skill's clips move {speed_unit:.3f} "
+                                 "m/s over the ground; give speed_min/speed_max in m/s (task.speed_reference=absolute)")
+        return cls(env_cfg.num_envs, env_cfg.device, env_cfg.policy_hz, speed_min=cfg.speed_min * speed_unit,
+                   speed_max=cfg.speed_max * speed_unit, change_interval_min_s=cfg.change_interval_min_s,
+                   change_interval_max_s=cfg.change_interval_max_s, max_turn_deg=cfg.max_turn_deg,
+                   reset_heading_range_deg=cfg.reset_heading_range_deg, reward_scale=cfg.reward_scale,
+                   reward_form=cfg.reward_form, velocity=cfg.velocity, metric_window_s=cfg.metric_window_s,
+                   metric_settle_s=cfg.metric_settle_s)
 
     # ------------------------------------------------------------------ sampling
     def _uniform(self, k: int, low: float, high: float, rng: torch.Generator) -> torch.Tensor:

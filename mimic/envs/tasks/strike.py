@@ -14,11 +14,9 @@ Metrics (evaluation, read at each episode's end): ``target_hit`` (1 if hit: its 
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
-
 import torch
 
+from mimic.config import EnvCfg, StrikeTaskCfg
 from mimic.motion.rotations import heading_quat_inv, quat_rotate
 from mimic.motion.state import CharacterState
 
@@ -26,7 +24,7 @@ __all__ = ["StrikeTask", "strike_reward", "strike_goal_observation", "clip_strik
 
 
 def strike_reward(effector_pos: torch.Tensor, target_pos: torch.Tensor, hit: torch.Tensor,
-                  distance_scale: float = 4.0) -> torch.Tensor:
+                  distance_scale: float) -> torch.Tensor:
     """[N] r_G: 1 where ``hit`` [N], else exp(-distance_scale |target - effector|^2) for positions [N, 3]."""
     near = torch.exp(-distance_scale * (target_pos - effector_pos).square().sum(-1))
     return torch.where(hit, torch.ones_like(near), near)
@@ -64,10 +62,8 @@ class StrikeTask:
     final_metric_names = ("target_hit", "strike_distance")  # read at the episode's end, not averaged over steps
 
     def __init__(self, num_envs: int, device: str | torch.device, effector: int, center: torch.Tensor, *,
-                 target_spread: float, min_height: float, hit_radius: float, distance_scale: float = 4.0):
-        if target_spread < 0.0 or hit_radius <= 0.0 or distance_scale <= 0.0:
-            raise ValueError("task strike: need target_spread >= 0, hit_radius > 0 and distance_scale > 0, got "
-                             f"{target_spread}, {hit_radius}, {distance_scale}")
+                 target_spread: float, min_height: float, hit_radius: float, distance_scale: float):
+        # The bounds of each value are its schema's (mimic.config.StrikeTaskCfg).
         self.num_envs, self.device, self.effector = num_envs, torch.device(device), int(effector)
         self.center = torch.as_tensor(center, dtype=torch.float32, device=self.device).reshape(3)
         self.target_spread, self.min_height = float(target_spread), float(min_height)
@@ -77,21 +73,15 @@ class StrikeTask:
         self.closest = torch.full((num_envs,), float("inf"), device=self.device)  # m, this episode
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], character, settings, library=None) -> "StrikeTask":
+    def from_config(cls, cfg: StrikeTaskCfg, character, env_cfg: EnvCfg, library=None) -> "StrikeTask":
         """From ``conf/task/strike.yaml``: the effector is a body name of the character; the target's centre is
         that body's position in the skill's first clip at ``strike_time_s`` (null: its fastest moment)."""
-        keys = ("effector", "target_spread", "min_height", "hit_radius", "distance_scale")
-        missing = [k for k in keys if k not in cfg]
-        if missing:
-            raise ValueError(f"task strike: missing keys {missing}")
         if library is None:
             raise ValueError("task strike: the target is placed from the clip, so it needs the motion library")
-        effector = character.body_index(str(cfg["effector"]))
-        strike_time = cfg.get("strike_time_s")
-        center, _ = clip_strike_point(library, effector, strike_time_s=None if strike_time is None
-                                      else float(strike_time))
-        return cls(settings.num_envs, settings.device, effector, center,
-                   **{k: float(cfg[k]) for k in keys if k != "effector"})
+        effector = character.body_index(cfg.effector)
+        center, _ = clip_strike_point(library, effector, strike_time_s=cfg.strike_time_s)
+        return cls(env_cfg.num_envs, env_cfg.device, effector, center, target_spread=cfg.target_spread,
+                   min_height=cfg.min_height, hit_radius=cfg.hit_radius, distance_scale=cfg.distance_scale)
 
     # ------------------------------------------------------------------ Task protocol
     def reset(self, env_ids: torch.Tensor, ref: CharacterState, rng: torch.Generator) -> None:
