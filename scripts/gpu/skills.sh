@@ -3,7 +3,7 @@
 # supervisor started in its own session (setsid) so it outlives the call that started it; later calls only watch.
 # A run whose directory holds checkpoints resumes. The old code's walk (carried as .old/, a `git archive` of the
 # commit before the trust-region fix) trains beside them for the before/after curve.
-# usage: skills.sh SECONDS   (training seconds per run; env: ROOT, default /tmp/skills; SET=short: 7 runs; SET=small: 5 runs + the old
+# usage: skills.sh SECONDS   (training seconds per run; env: ROOT, default /tmp/skills; SET=heading2: 2 T-Rex heading runs; SET=short: 7 runs; SET=small: 5 runs + the old
 # walk; SET=core: 7 headline clips and three heading runs (T-Rex before/after the reward change, humanoid), 10 runs
 # + the old walk, so each gets ~1/11 of the GPU)
 S=$1; ROOT=${ROOT:-/tmp/skills}
@@ -16,6 +16,13 @@ if [ "${SET:-all}" = small ]; then
     --run "walk $S env.num_envs=$big" --run "walk_kl01 $S skill=walk algo.desired_kl=0.1 env.num_envs=$big" \
     --run "backflip $S env.num_envs=$big" --run "backflip_no_rsi $S skill=backflip env.rsi=false env.num_envs=$big" \
     --run "run $S env.num_envs=$big" -- $common > $ROOT/supervisor.log 2>&1 < /dev/null &
+elif [ "${SET:-all}" = heading2 ]; then
+  # what a few minutes after the idle benchmarks can show: the T-Rex's heading, the paper's reward against the new one
+  OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
+    --run "heading_trex $S character=trex skill=walk task=heading env.num_envs=$big" \
+    --run "heading_trex_paper $S character=trex skill=walk task=heading task.reward_form=paper task.velocity=root task.speed_reference=absolute env.num_envs=$big" \
+    -- train.eval_every=10 train.log_every=10 > $ROOT/supervisor.log 2>&1 < /dev/null &
+  touch $ROOT/no_old
 elif [ "${SET:-all}" = short ]; then
   # a lease of ~15 minutes: 7 runs, no old-code walk
   OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
