@@ -2,8 +2,9 @@
 
 Task reward, with v the planar (xy) velocity of the character's centre of mass (the paper's) or of its root:
 - ``paper``:  r_G = exp(-scale * max(0, v* - v . d*)^2): falling short of v* along d* is penalized; going faster,
-  or sideways, is not. At v = v* a heading error of 20 deg still scores 0.999, so a policy gains almost nothing
-  by turning the last 20-30 deg (the cause of the creatures' 17-25 deg errors, benchmarks/GPU.md).
+  or sideways, is not. At v = v* a heading error of 20 deg still scores 0.991 (10 deg: 0.9994), so a policy
+  gains almost nothing by turning the last 20-30 deg (scripts/probe_heading.py; the creatures' 17-25 deg errors
+  in benchmarks/GPU.md).
 - ``vector``: r_G = exp(-scale * |v - v* d*|^2): the whole velocity error, so a heading error of 10 deg at v* =
   1 m/s costs 7% of r_G and 20 deg 26%, and going faster than v* costs as much as going slower.
 Goal observation (3): [cos, sin] of d*'s angle relative to the character's heading, then v*.
