@@ -4,7 +4,7 @@
     python scripts/author_creature_clips.py trex_walk       # one clip
 
 The keys (key poses at key phases of a cycle, the speed, the feet's stance intervals) are the data a person
-edits; mimic.motion.keyframes interpolates, mirrors and cleans them up into a looping clip in the layout of the
+edits; mimic.authoring.keyframes interpolates, mirrors and cleans them up into a looping clip in the layout of the
 character's ``clip_layout`` (conf/character/<character>.yaml), and this script checks that layout matches the MJCF's
 joint list before writing.
 """
@@ -21,7 +21,7 @@ sys.path.insert(0, str(PROJECT_ROOT))  # run as a plain script from anywhere: mi
 
 from mimic.envs.character import load_character  # noqa: E402
 from mimic.motion.clip import CLIP_LAYOUTS  # noqa: E402
-from mimic.motion.keyframes import CreatureModel, author_clip, load_keys, write_clip  # noqa: E402
+from mimic.authoring.keyframes import CreatureModel, author_clip, load_keys, write_clip  # noqa: E402
 
 KEYS_DIR = PROJECT_ROOT / "assets" / "motions" / "keys"
 OUT_DIR = PROJECT_ROOT / "assets" / "motions"

@@ -2,7 +2,7 @@
 
     python scripts/bench_learning.py --seconds 300                      # humanoid walk on CPU
     python scripts/bench_learning.py --seconds 300 --device cuda:0 --num-envs 4096 --steps-per-env 32
-    python scripts/bench_learning.py --seconds 30 --toy                  # the learner alone (tests/toy_env.py)
+    python scripts/bench_learning.py --seconds 30 --toy                  # the learner alone (mimic/envs/toy_env.py)
     python scripts/bench_learning.py --seconds 60 -- algo.actor_lr=3e-4  # extra Hydra overrides after --
     torchrun --nproc_per_node=2 scripts/bench_learning.py --seconds 30 --toy   # data-parallel, 2 processes
 
@@ -25,7 +25,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 from mimic.config import compose_config  # noqa: E402
-from mimic import PROJECT_ROOT  # noqa: E402
 from mimic.algos.checkpoint import capture_rng, restore_rng  # noqa: E402
 from mimic.algos.distributed import init_distributed  # noqa: E402
 from mimic.algos.evaluate import training_episode_length  # noqa: E402
@@ -41,7 +40,7 @@ def main(argv=None) -> None:
     parser.add_argument("--steps-per-env", type=int, default=None)
     parser.add_argument("--eval-every", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--toy", action="store_true", help="use the toy env of tests/toy_env.py")
+    parser.add_argument("--toy", action="store_true", help="use the toy env of mimic/envs/toy_env.py")
     parser.add_argument("--run-dir", type=Path, default=None, help="default: a fresh temporary directory")
     parser.add_argument("--length-envs", type=int, default=256,
                         help="envs of the before/after stochastic episode-length measurement (0: skip it)")
@@ -64,8 +63,7 @@ def main(argv=None) -> None:
     cfg.env.device = ctx.device
 
     if args.toy:
-        sys.path.insert(0, str(PROJECT_ROOT))
-        from tests.toy_env import make_toy_env
+        from mimic.envs.toy_env import make_toy_env
 
         env_fn = functools.partial(make_toy_env, device=ctx.device)
     else:

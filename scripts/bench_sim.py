@@ -40,7 +40,7 @@ def random_targets(sim: Simulator, rest: torch.Tensor, joint_types, coord_starts
 def time_simulator(sim: Simulator, ch, steps: int) -> tuple[float, torch.Tensor]:
     gen = torch.Generator().manual_seed(0)
     rest = sim.get_state().joint_q.clone()
-    targets = [random_targets(sim, rest.cpu(), ch.joint_types, ch.joint_coord_starts, gen).to(sim.device)
+    targets = [random_targets(sim, rest.cpu(), ch.joint_types, ch.layout.coord_start, gen).to(sim.device)
                for _ in range(8)]
     sim.set_targets(targets[0])
     sim.step()  # warm-up
@@ -110,8 +110,8 @@ def main() -> None:
           f"root z min")
     for n in args.n:
         t0 = time.perf_counter()
-        sim = Simulator(str(ch.mjcf_path), n, device=args.device, kp=ch.kp, kd=ch.kd, torque_limit=ch.torque_limit,
-                        shard_size=args.shard_size, threads=args.threads, layout=args.layout)
+        sim = Simulator(str(ch.mjcf_path), n, skeleton=ch.structure, device=args.device, kp=ch.kp, kd=ch.kd,
+                        torque_limit=ch.torque_limit, shard_size=args.shard_size, threads=args.threads, layout=args.layout)
         init = time.perf_counter() - t0
         steps = args.steps or max(10, math.ceil(1.5 / max(1e-4, 1.2e-4 * n + 4e-4)))
         per_step, root_z = time_simulator(sim, ch, steps)

@@ -1,7 +1,7 @@
 """Write the MJCFs of the other characters of DeepMimic's Table 1: Atlas, T-Rex and Dragon.
 
 Each character is a table of bodies below (z-up, metres, kg; forward +x, the character's right is -y), built
-from capsules, spheres and boxes by ``mimic.motion.mjcf_builder`` with the humanoid's conventions: identity body
+from capsules, spheres and boxes by ``mimic.authoring.mjcf_builder`` with the humanoid's conventions: identity body
 frames (the all-zero pose is the rest pose the table describes), joints at the body origins, explicit inertials of
 the solid shapes, characters colliding with the ground only. The root is placed so that the lowest point of the
 rest pose, the soles of the foot boxes, is at z = 0.
@@ -41,7 +41,7 @@ from pathlib import Path
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(PROJECT_ROOT))  # run as a plain script from anywhere: mimic is importable from the tree
 
-from mimic.motion.mjcf_builder import (  # noqa: E402
+from mimic.authoring.mjcf_builder import (  # noqa: E402
     Body,
     bone,
     box,

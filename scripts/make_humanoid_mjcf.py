@@ -2,7 +2,7 @@
 
 Every number below is the y-up value of pybullet_data's ``humanoid/humanoid.urdf`` at ``globalScaling=0.25``
 (the pybullet port's scale), so the XML can be audited against that file line by line.
-The script only converts axes; ``mimic.motion.mjcf_builder`` computes the solid-body inertias and writes the XML.
+The script only converts axes; ``mimic.authoring.mjcf_builder`` computes the solid-body inertias and writes the XML.
 
 Conventions of the output:
 * y-up -> z-up by (x, y, z) -> (x, -z, y): forward +x, up +z, the character's right is -y.
@@ -28,7 +28,7 @@ from xml.etree import ElementTree as ET
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(PROJECT_ROOT))  # run as a plain script from anywhere: mimic is importable from the tree
 
-from mimic.motion.mjcf_builder import Body, Geom, build_mjcf, box, capsule, sphere, write_mjcf  # noqa: E402
+from mimic.authoring.mjcf_builder import Body, Geom, build_mjcf, box, capsule, sphere, write_mjcf  # noqa: E402
 
 DEFAULT_OUT = PROJECT_ROOT / "assets" / "characters" / "humanoid.xml"
 

@@ -1,4 +1,4 @@
-"""Retarget clips of one character onto another (mimic.motion.retarget), as the target's YAML `retarget:` section
+"""Retarget clips of one character onto another (mimic.authoring.retarget), as the target's YAML `retarget:` section
 says, and write them to assets/motions/ (or --out-dir) in the target's clip layout.
 
     python scripts/retarget_clips.py atlas            # assets/motions/atlas_walk.txt, atlas_run.txt, ...
@@ -23,7 +23,7 @@ from omegaconf import OmegaConf  # noqa: E402
 from mimic import ASSETS_DIR, CONF_DIR  # noqa: E402
 from mimic.envs.character import Character, load_character  # noqa: E402
 from mimic.motion.clip import CLIP_LAYOUTS, load_clip  # noqa: E402
-from mimic.motion.retarget import (  # noqa: E402
+from mimic.authoring.retarget import (  # noqa: E402
     RetargetResult,
     RetargetSettings,
     load_kinematics,
@@ -37,7 +37,7 @@ DEFAULT_OUT_DIR = ASSETS_DIR / "motions"
 
 def body_joint_map(character: Character) -> dict[str, str]:
     """Clip joint -> the body its MJCF joint drives."""
-    return {clip_joint: character.body_names[character.joint_body_ids[j]]
+    return {clip_joint: character.body_names[character.layout.body_ids[j]]
             for clip_joint, j in character.clip_joint_map.items()}
 
 
@@ -54,7 +54,7 @@ def action_angle_caps(character: Character) -> dict[str, float]:
     for j, kind in enumerate(character.joint_types):
         if kind == "ball":
             lo, hi = character.joint_limits[j].tolist()
-            caps[character.body_names[character.joint_body_ids[j]]] = 2.0 * (hi - lo)
+            caps[character.body_names[character.layout.body_ids[j]]] = 2.0 * (hi - lo)
     return caps
 
 
@@ -97,7 +97,7 @@ def summary(result: RetargetResult, target: Character) -> str:
                      f"{result.sole_height_between.min():+.4f} m")
     sk_q = result.joint_q
     for j, kind in enumerate(target.joint_types):
-        s = target.joint_coord_starts[j]
+        s = target.layout.coord_start[j]
         lo, hi = target.joint_limits[j].tolist()
         if kind == "ball":
             peak = float(quat_angle(sk_q[:, s : s + 4]).max())

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import roma
 import torch
 
-from mimic.envs.joint_layout import JointLayout
+from mimic import ASSETS_DIR
+from mimic.motion.joint_layout import JointLayout
 from mimic.motion.rotations import quat_from_axis_angle, quat_mul, quat_rotate
+from mimic.motion.skeleton import Skeleton
 from mimic.motion.state import CharacterState
 
 # The humanoid's actuated joints in MJCF order, and its 15 bodies (root first).
@@ -16,13 +19,14 @@ HUMANOID_JOINTS = [
     "chest", "neck", "right_shoulder", "right_elbow", "left_shoulder", "left_elbow",
     "right_hip", "right_knee", "right_ankle", "left_hip", "left_knee", "left_ankle",
 ]
-HUMANOID_TYPES = ["ball", "ball", "ball", "hinge", "ball", "hinge", "ball", "hinge", "ball", "ball", "hinge", "ball"]
 HUMANOID_BODIES = 15
 HUMANOID_EE = [5, 8, 11, 14]
 
 
+@functools.cache
 def humanoid_layout() -> JointLayout:
-    return JointLayout.from_types(HUMANOID_TYPES, HUMANOID_JOINTS)
+    """The humanoid's joint layout, as its skeleton reads it from the MJCF."""
+    return Skeleton.from_mjcf(ASSETS_DIR / "characters" / "humanoid.xml").layout
 
 
 def random_state(layout: JointLayout, n: int = 4, num_bodies: int = HUMANOID_BODIES, seed: int = 0) -> CharacterState:

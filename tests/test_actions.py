@@ -6,7 +6,7 @@ import torch
 
 from mimic.envs.actions import ActionMap
 from mimic.motion.rotations import quat_diff_angle
-from tests.character_states import HUMANOID_JOINTS, HUMANOID_TYPES, humanoid_layout
+from tests.character_states import HUMANOID_JOINTS, humanoid_layout
 
 LAYOUT = humanoid_layout()
 # Limits with the humanoid's spans (theta scale 0.5/span of the notes): chest 2.4, neck 2, shoulders 6.25 / 4.63,
@@ -87,12 +87,6 @@ def test_reference_pose_as_action():
     again = AMAP(a.clamp(-1.0, 1.0))
     assert torch.all(quat_diff_angle(again[:, BALL], targets[:, BALL]) < 1e-3)
     torch.testing.assert_close(again[:, HINGE], targets[:, HINGE])
-
-
-def test_from_types_matches_layout_constructor():
-    amap = ActionMap.from_types(HUMANOID_TYPES, [LIMITS[n] for n in HUMANOID_JOINTS], HUMANOID_JOINTS)
-    a = torch.randn(5, 36)
-    torch.testing.assert_close(amap(a), AMAP(a))
 
 
 def test_rejects_bad_limits():

@@ -19,6 +19,7 @@ from omegaconf import OmegaConf
 
 from mimic import CONF_DIR, PROJECT_ROOT
 from mimic.envs.character import load_character
+from mimic.envs.observations import mimic_observation_dim
 
 HUMANOID_BODIES = (
     "root", "chest", "neck",
@@ -210,15 +211,15 @@ def test_newton_loads_the_humanoid_as_is(humanoid, capfd, caplog):
     # hinge axes (0,-1,0) and the DeepMimic ranges come through, in radians
     dof = model.joint_qd_start.numpy()
     for name in ("right_knee", "right_elbow"):
-        d = dof[humanoid.joint_body_ids[humanoid.joint_index(name)]]
+        d = dof[humanoid.layout.body_ids[humanoid.joint_index(name)]]
         np.testing.assert_allclose(model.joint_axis.numpy()[d], [0.0, -1.0, 0.0])
         lo, hi = model.joint_limit_lower.numpy()[d], model.joint_limit_upper.numpy()[d]
         assert (lo, hi) == pytest.approx((-3.14, 0.0) if name == "right_knee" else (0.0, 3.14))
     # Newton's DoF order is the Character's: kp[k] belongs to joint_qd[6 + k]
-    starts = [int(dof[b]) for b in humanoid.joint_body_ids]
-    assert starts == list(humanoid.joint_dof_starts)
+    starts = [int(dof[b]) for b in humanoid.layout.body_ids]
+    assert starts == list(humanoid.layout.dof_start)
     coord = model.joint_q_start.numpy()
-    assert [int(coord[b]) for b in humanoid.joint_body_ids] == list(humanoid.joint_coord_starts)
+    assert [int(coord[b]) for b in humanoid.layout.body_ids] == list(humanoid.layout.coord_start)
 
 
 def test_newton_complaint_check_catches_a_doctored_file(humanoid, capfd, caplog, tmp_path):
@@ -257,7 +258,7 @@ def test_character_sizes(humanoid):
     assert humanoid.num_coords == 43
     assert humanoid.num_dofs == 34
     assert humanoid.action_dim == 36
-    assert humanoid.state_dim == 197
+    assert mimic_observation_dim(humanoid.num_bodies) == 197
     assert humanoid.total_mass == pytest.approx(45.0, abs=0.5)
     assert humanoid.joint_types.count("ball") == 8 and humanoid.joint_types.count("hinge") == 4
     assert len(humanoid.joint_names) == 12 and "right_wrist" not in humanoid.joint_names
@@ -286,15 +287,16 @@ def test_character_per_dof_gains(humanoid):
     # MJCF order chest(3) neck(3) r_shoulder(3) r_elbow(1) ...; DoF index k is joint_qd index 6 + k
     chest, neck, r_shoulder = slice(0, 3), slice(3, 6), slice(6, 9)
     assert humanoid.kp[chest].tolist() == [1000.0] * 3 and humanoid.kd[neck].tolist() == [10.0] * 3
-    r_elbow = humanoid.joint_dof_starts[humanoid.joint_index("right_elbow")] - 6
+    r_elbow = humanoid.layout.dof_start[humanoid.joint_index("right_elbow")] - 6
     assert r_elbow == 9
     assert (humanoid.kp[r_elbow], humanoid.kd[r_elbow], humanoid.torque_limit[r_elbow]) == (300.0, 30.0, 60.0)
     assert humanoid.torque_limit[r_shoulder].tolist() == [100.0] * 3
-    l_knee = humanoid.joint_dof_starts[humanoid.joint_index("left_knee")] - 6
+    l_knee = humanoid.layout.dof_start[humanoid.joint_index("left_knee")] - 6
     assert (humanoid.kp[l_knee], humanoid.torque_limit[l_knee]) == (500.0, 150.0)
-    l_ankle = humanoid.joint_dof_starts[humanoid.joint_index("left_ankle")] - 6
+    l_ankle = humanoid.layout.dof_start[humanoid.joint_index("left_ankle")] - 6
     assert l_ankle == 25 and humanoid.torque_limit[l_ankle:].tolist() == [90.0] * 3
-    assert humanoid.joint_action_starts[-1] + 4 == humanoid.action_dim  # left ankle is a ball, last
+    # actions share joint_q[:, 7:]'s layout: left ankle, a ball, is the last 4 entries
+    assert humanoid.layout.coord_start[-1] - 7 + 4 == humanoid.action_dim
 
 
 def test_action_scales_match_the_port(humanoid):

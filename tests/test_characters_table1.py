@@ -1,5 +1,5 @@
 """The other characters of DeepMimic's Table 1 (Atlas, T-Rex, Dragon): assets/characters/{atlas,trex,dragon}.xml,
-their configs, and scripts/make_creature_mjcf.py / mimic.motion.mjcf_builder that write them."""
+their configs, and scripts/make_creature_mjcf.py / mimic.authoring.mjcf_builder that write them."""
 
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ from omegaconf import OmegaConf
 
 from mimic import CONF_DIR, PROJECT_ROOT
 from mimic.envs.character import load_character
+from mimic.envs.observations import mimic_observation_dim
 from mimic.motion.clip import CLIP_LAYOUTS, HUMANOID3D_LAYOUT, parse_clip
 from mimic.motion.rotations import quat_angle
 
@@ -134,7 +135,7 @@ def test_sizes_match_table1(name, character, model):
     assert (types.count("ball"), types.count("hinge"), types.count("fixed")) == JOINT_COUNTS[name]
     assert character.num_dofs == model.nv == row["dof"]
     assert character.num_coords == model.nq
-    assert character.state_dim == row["state"]
+    assert mimic_observation_dim(character.num_bodies) == row["state"]
     assert character.action_dim == row["action"]
     assert character.kp.shape == (row["dof"] - 6,)
 
@@ -263,7 +264,7 @@ def test_gains_follow_the_static_torque_rule(character, model, rest):
     total = model.body_subtreemass[1]
     whole = rest.subtree_com[1] * total
     parent = model.body_parentid
-    for j, (joint, body) in enumerate(zip(character.joint_names, character.joint_body_ids)):
+    for j, (joint, body) in enumerate(zip(character.joint_names, character.layout.body_ids)):
         b = body + 1
         below = [c for c in range(1, model.nbody) if _is_below(parent, c, b)]
         m_sub, com_sub = model.body_subtreemass[b], rest.subtree_com[b]
@@ -277,7 +278,7 @@ def test_gains_follow_the_static_torque_rule(character, model, rest):
         for c in below:
             d = rest.xipos[c] - joint_pos
             pitch += _full_inertia(model, c)[1, 1] + model.body_mass[c] * (d[0] ** 2 + d[2] ** 2)
-        dof = character.joint_dof_starts[j] - 6
+        dof = character.layout.dof_start[j] - 6
         kp, kd, limit = (float(t[dof]) for t in (character.kp, character.kd, character.torque_limit))
         rule_kp = min(tau / 0.05, pitch * 280.0**2)
         assert kp == pytest.approx(GAIN_SCALE[name] * rule_kp, rel=0.006), joint
@@ -391,7 +392,7 @@ def test_stands_under_pd_holding_the_rest_pose(character):
     MJCF's standing height. The character stays up and upright, and only its feet touch the ground."""
     from mimic.envs.sim import Simulator
 
-    sim = Simulator(str(character.mjcf_path), 1, kp=character.kp, kd=character.kd,
+    sim = Simulator(str(character.mjcf_path), 1, skeleton=character.structure, kp=character.kp, kd=character.kd,
                     torque_limit=character.torque_limit, armature=character.armature)
     start = sim.get_state().clone()
     sim.reset_envs(torch.tensor([0]), start.joint_q, torch.zeros_like(start.joint_qd))
@@ -420,7 +421,7 @@ def test_random_targets_stay_finite(character):
     from mimic.motion.rotations import quat_from_rotvec
 
     n = 8
-    sim = Simulator(str(character.mjcf_path), n, kp=character.kp, kd=character.kd,
+    sim = Simulator(str(character.mjcf_path), n, skeleton=character.structure, kp=character.kp, kd=character.kd,
                     torque_limit=character.torque_limit, armature=character.armature)
     rest_q = sim.get_state().joint_q[:, 7:].clone()
     generator = torch.Generator().manual_seed(0)
@@ -428,7 +429,7 @@ def test_random_targets_stay_finite(character):
     for _ in range(60):
         targets = rest_q.clone()
         for j, kind in enumerate(character.joint_types):
-            c = character.joint_coord_starts[j] - 7
+            c = character.layout.coord_start[j] - 7
             lo, hi = character.joint_limits[j].tolist()
             if kind == "ball":
                 targets[:, c : c + 4] = quat_from_rotvec(torch.randn(n, 3, generator=generator) * (hi - lo) / 3.5)

@@ -22,8 +22,8 @@ from mimic.algos.checkpoint import (
 from mimic.algos.logger import read_metrics
 from mimic.algos.networks import build_actor_critic
 from mimic.algos.trainer import TIME_METRICS, Trainer
+from mimic.envs.toy_env import ToyTrackingEnv, make_toy_env
 from tests.test_ppo import press_ctrl_c_after, small_cfg, toy_cfg
-from tests.toy_env import ToyTrackingEnv, make_toy_env
 
 
 def minimal_state(iteration, **extra):

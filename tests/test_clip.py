@@ -19,11 +19,10 @@ from mimic.motion.clip import (
     ClipFormatError,
     ClipLayout,
     MotionClip,
-    available_clips,
-    clip_path,
     load_clip,
     parse_clip,
 )
+from mimic.motion.clip_files import available_clips, find_clip
 
 # name: (frames, duration s, loops), from the notes' table (durations rounded to 1 ms there).
 CLIP_TABLE = {
@@ -56,7 +55,7 @@ def test_available_clips_are_the_15_humanoid3d_and_5_walker_clips():
     # pybullet_data ships 16 motion files at the top level: 15 humanoid3d clips plus laikago_walk, which has
     # another layout (20 columns) and is not offered by name.
     assert sorted(available_clips()) == sorted(CLIP_TABLE)
-    motions = clip_path("walk").parent
+    motions = find_clip("walk").parent
     assert len(list(motions.glob("*.txt"))) == 16
     assert (motions / "laikago_walk.txt").is_file()
 
@@ -147,7 +146,7 @@ def test_turn_left_turns_towards_plus_y():
 
 
 def test_kick_non_unit_quaternions_are_normalized_not_reshaped():
-    path = clip_path("kick")
+    path = find_clip("kick")
     raw = np.array(json.loads(path.read_text())["Frames"])
     hip = raw[:, 16:20]
     assert np.abs(np.linalg.norm(hip, axis=1) - 1).max() > 0.4  # the file really is off by ~0.42
@@ -211,7 +210,7 @@ def test_unknown_name_lists_available_clips():
 def test_custom_z_up_layout_loads_laikago():
     # laikago_walk: dt, base pos, base quat, 12 joint angles; authored z-up, so no axis conversion.
     layout = ClipLayout(joints=[[f"motor{i}", "hinge"] for i in range(12)], up_axis="z")
-    path = clip_path("walk").parent / "laikago_walk.txt"
+    path = find_clip("walk").parent / "laikago_walk.txt"
     clip = load_clip(path, layout=layout)
     raw = np.array(json.loads(path.read_text())["Frames"])
     assert clip.num_frames == 21
@@ -537,7 +536,7 @@ def corrupt_text(text: str, rng: random.Random) -> str:
 
 def test_fuzzed_clips_fail_cleanly(tmp_path):
     rng = random.Random(1234)
-    source = clip_path("walk").read_text()
+    source = find_clip("walk").read_text()
     data = json.loads(source)
     path = tmp_path / "fuzz.txt"
     outcomes = {"clip": 0, "error": 0}

@@ -61,7 +61,7 @@ FAKE_FACTORY_RUNNER = '''
 """Runs scripts/train.py with mimic.envs.factory replaced by the toy env (the real factory is not needed)."""
 import runpy, sys, types
 sys.path.insert(0, {root!r})
-from tests.toy_env import make_toy_env
+from mimic.envs.toy_env import make_toy_env
 
 def make_env(cfg, num_envs=None, eval_mode=False, seed=None):
     num_envs = cfg.env.num_envs if num_envs is None else num_envs

@@ -24,8 +24,8 @@ from mimic.algos.networks import build_actor_critic
 from mimic.algos.normalizer import RunningNormalizer
 from mimic.algos.ppo import PPOUpdater, make_loss, refresh_log_prob
 from mimic.algos.trainer import Trainer
+from mimic.envs.toy_env import make_toy_env
 from tests.test_ppo import small_cfg, toy_cfg
-from tests.toy_env import make_toy_env
 
 WORLD = 2
 OBS_DIM, ACT_DIM, PPO_BATCH = 4, 2, 32

@@ -1,4 +1,4 @@
-"""Keyframed clip authoring (mimic.motion.keyframes) and the creatures' authored clips (assets/motions/*.txt).
+"""Keyframed clip authoring (mimic.authoring.keyframes) and the creatures' authored clips (assets/motions/*.txt).
 
 The clip checks measure the committed files independently of the authoring code: they load each clip with the
 loader, put every frame through MuJoCo's own kinematics for the geom heights, and through the motion library for
@@ -21,7 +21,7 @@ from mimic.envs.character import load_character
 from mimic.envs.factory import build_library
 from mimic.motion import rotations as rot
 from mimic.motion.clip import CLIP_LAYOUTS, load_clip
-from mimic.motion.keyframes import (
+from mimic.authoring.keyframes import (
     CreatureModel,
     KeyframeError,
     author_clip,

@@ -6,8 +6,8 @@ import torch
 from mimic.algos.checkpoint import load_latest
 from mimic.algos.logger import read_metrics
 from mimic.algos.trainer import TIME_METRICS, Trainer
+from mimic.envs.toy_env import make_toy_env
 from tests.test_ppo import toy_cfg
-from tests.toy_env import make_toy_env
 
 pytestmark = [
     pytest.mark.gpu,

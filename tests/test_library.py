@@ -12,7 +12,7 @@ from mimic.envs.character import load_character
 from mimic.envs.factory import build_library
 from mimic.motion import rotations as rot
 from mimic.motion.clip import CLIP_LAYOUTS, MotionClip, load_clip
-from mimic.motion.library import MotionLibrary, MotionLibraryError, _frames_joint_q
+from mimic.motion.library import MotionLibrary, MotionLibraryError, frames_joint_q
 from mimic.motion.skeleton import Skeleton
 
 CLIP_JOINTS = {j: j for j in ["chest", "neck", "right_hip", "right_knee", "right_ankle", "right_shoulder",
@@ -36,7 +36,7 @@ def lib(clips, skeleton):
 
 
 def frame_q(clip, skeleton):
-    return torch.tensor(_frames_joint_q(clip, skeleton, CLIP_JOINTS), dtype=torch.float32)
+    return torch.tensor(frames_joint_q(clip, skeleton, CLIP_JOINTS), dtype=torch.float32)
 
 
 def test_frame_times_return_frames_exactly(lib, clips, skeleton):
@@ -192,7 +192,7 @@ def reference_sample(clips, skeleton, clip_ids, times):
         sel = (clip_ids == c).nonzero().squeeze(1)
         if len(sel) == 0:
             continue
-        q = torch.tensor(_frames_joint_q(clip, skeleton, CLIP_JOINTS))
+        q = torch.tensor(frames_joint_q(clip, skeleton, CLIP_JOINTS))
         ft, T = clip.frame_times, clip.duration
         t = times[sel].numpy()
         cycles = np.floor(t / T) if clip.loop else np.zeros_like(t)

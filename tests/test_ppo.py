@@ -18,11 +18,18 @@ from mimic.algos.normalizer import RunningNormalizer
 from mimic.algos.ppo import AdaptiveKL, compute_advantages, explained_variance, kl_estimate, make_loss, refresh_log_prob
 from mimic.algos.trainer import Trainer
 from mimic.config import Config, HiddenPrecision
-from tests.toy_env import ToyTrackingEnv, make_toy_env
+from mimic.envs.toy_env import ToyTrackingEnv, make_toy_env
+
+
+# Learning tests run under both: float32 is what ``hidden_precision: auto`` picks on CPUs without native bfloat16
+# (and on GPUs), bfloat16 what it picks on CPUs with AMX / AVX512-BF16 (emulated, slower, elsewhere).
+PRECISIONS = ("float32", "bfloat16")
 
 
 def small_cfg(**algo):
+    """Small networks in float32, so that no test's numbers depend on which precision ``auto`` picks here."""
     cfg = OmegaConf.structured(Config)
+    cfg.algo.hidden_precision = "float32"
     cfg.algo.actor_hidden = [16, 16]
     cfg.algo.critic_hidden = [16, 16]
     for key, value in algo.items():
@@ -386,11 +393,18 @@ def test_episode_lengths_from_done_flags(tmp_path):
     assert trainer.episode_steps.tolist() == [2, 0, 4, 4, 4, 4, 4, 4]
 
 
-def test_reward_rises_on_toy_env(tmp_path):
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_reward_rises_on_toy_env(tmp_path, precision):
+    """24 iterations learn to track the target. The untrained policy's mean training reward is 0.62 and its
+    evaluation NR 0.25 whatever the precision and seed; seeds 0-2 measured on a Xeon without native bfloat16
+    (float32 / bfloat16): reward gains (last three iterations over the first three) +0.153 +0.178 +0.199 /
+    +0.182 +0.139 +0.217, final NR 0.98 0.93 0.98 / 0.82 0.995 0.86; an AMD EPYC's float32 arithmetic gave +0.140.
+    The bounds sit about halfway between untrained and the weakest of those runs, so no CPU's rounding decides."""
     cfg = toy_cfg(tmp_path, max_iterations=24, eval_every=0, checkpoint_every=0)
     cfg.env.num_envs = 32
     cfg.algo.actor_hidden = [64, 64]
     cfg.algo.critic_hidden = [64, 64]
+    cfg.algo.hidden_precision = precision
     cfg.train.steps_per_env = 32
     torch.set_flush_denormal(True)
     trainer = Trainer(cfg, make_toy_env, progress=False)
@@ -400,5 +414,5 @@ def test_reward_rises_on_toy_env(tmp_path):
     rows = read_metrics(tmp_path / "run" / "metrics.csv")
     first = sum(r["reward_mean"] for r in rows[:3]) / 3
     last = sum(r["reward_mean"] for r in rows[-3:]) / 3
-    assert last > first + 0.15, (first, last)
-    assert final["eval_nr"] > 0.7, final
+    assert last > first + 0.07, (first, last)
+    assert final["eval_nr"] > 0.55, final

@@ -1,4 +1,4 @@
-"""Retargeting humanoid clips onto Atlas: mimic.motion.retarget, scripts/retarget_clips.py and the clips it wrote
+"""Retargeting humanoid clips onto Atlas: mimic.authoring.retarget, scripts/retarget_clips.py and the clips it wrote
 (assets/motions/atlas_{walk,run,backflip}.txt, Atlas's skills)."""
 
 from __future__ import annotations
@@ -14,12 +14,7 @@ import pytest
 import torch
 
 from mimic import ASSETS_DIR, PROJECT_ROOT
-from mimic.envs.character import load_character
-from mimic.envs.factory import build_library, make_env, skill_clips
-from mimic.motion import rotations as rot
-from mimic.motion.clip import HUMANOID3D_LAYOUT, load_clip, parse_clip
-from mimic.motion.library import _frames_joint_q
-from mimic.motion.retarget import (
+from mimic.authoring.retarget import (
     RetargetError,
     RetargetSettings,
     box_sole_points,
@@ -38,6 +33,12 @@ from mimic.motion.retarget import (
     scale_root_path,
     sole_positions,
 )
+from mimic.envs.character import load_character
+from mimic.envs.factory import build_library, make_env
+from mimic.motion import rotations as rot
+from mimic.motion.clip import HUMANOID3D_LAYOUT, load_clip, parse_clip
+from mimic.motion.clip_files import skill_clip_files
+from mimic.motion.library import frames_joint_q
 from mimic.motion.skeleton import Skeleton
 from tests.env_config import compose_config
 
@@ -89,7 +90,8 @@ def fresh(tmp_path_factory):
 @pytest.fixture(scope="module")
 def libraries(atlas):
     """{skill: MotionLibrary} of Atlas's configured skills, built as the env factory builds them."""
-    return {skill: build_library(atlas, skill_clips(atlas, {"name": skill}), "cpu") for skill in SKILLS}
+    return {skill: build_library(atlas, skill_clip_files({"name": skill}, atlas.skills, atlas.clip_layout, atlas.name),
+                                 "cpu") for skill in SKILLS}
 
 
 def _sole_heights(library, target, times: torch.Tensor) -> torch.Tensor:
@@ -352,7 +354,7 @@ def _seam_gap(skeleton: Skeleton, joint_q: torch.Tensor) -> float:
 
 def test_walk_loop_closes_as_well_as_the_source(fresh, source, target):
     clip = load_clip("walk")
-    src_q = torch.tensor(_frames_joint_q(clip, source.skeleton, {n: n for n in clip.joint_names}))
+    src_q = torch.tensor(frames_joint_q(clip, source.skeleton, {n: n for n in clip.joint_names}))
     _, result = fresh["walk"]
     src_gap, dst_gap = _seam_gap(source.skeleton, src_q), _seam_gap(target.skeleton, result.joint_q)
     assert dst_gap <= result.leg_ratio * src_gap + 0.01

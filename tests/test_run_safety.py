@@ -45,8 +45,8 @@ from mimic.algos.trainer import Trainer
 from mimic.cli import one_line_errors, remove_empty_run_dir
 from mimic.config import RESUME_SAFE_KEYS, config_for_resume, validate_config
 from mimic.errors import Aborted, BudgetReached, ConfigError, NonFiniteError
+from mimic.envs.toy_env import ToyTrackingEnv, make_toy_env
 from tests.test_ppo import press_ctrl_c_after, small_cfg, toy_cfg
-from tests.toy_env import ToyTrackingEnv, make_toy_env
 
 
 def compose_cfg(overrides=()):
@@ -428,7 +428,7 @@ import runpy, sys, types
 sys.path.insert(0, {root!r})
 
 def make_env(cfg, num_envs=None, eval_mode=False, seed=None):
-    from tests.toy_env import make_toy_env
+    from mimic.envs.toy_env import make_toy_env
     return make_toy_env(num_envs=cfg.env.num_envs if num_envs is None else num_envs, eval_mode=eval_mode, seed=seed)
 
 factory = types.ModuleType("mimic.envs.factory")

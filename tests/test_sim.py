@@ -6,12 +6,14 @@ once Warp's kernel cache is warm (its first use compiles for ~30 s).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
 import torch
 
 from mimic.envs.character import load_character
+from mimic.envs.factory import build_library
 from mimic.envs.sim import Simulator
 from mimic.motion.rotations import (
     quat_conj,
@@ -29,12 +31,13 @@ ON_BACK = torch.tensor([0.0, -math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4)]
 
 
 def make(n, **kw) -> Simulator:
-    return Simulator(str(CH.mjcf_path), n, kp=CH.kp, kd=CH.kd, torque_limit=CH.torque_limit, **kw)
+    return Simulator(str(CH.mjcf_path), n, skeleton=CH.structure, kp=CH.kp, kd=CH.kd, torque_limit=CH.torque_limit,
+                     **kw)
 
 
 def coord(joint: str) -> int:
     """First coordinate of an actuated joint in the target layout (joint_q without the root's 7)."""
-    return CH.joint_coord_starts[CH.joint_index(joint)] - 7
+    return CH.layout.coord_start[CH.joint_index(joint)] - 7
 
 
 def rest_pose(sim: Simulator) -> torch.Tensor:
@@ -65,7 +68,7 @@ def test_construction(layout, n):
     sim = make(n, layout=layout, shard_size=2)
     assert (sim.num_envs, sim.num_bodies, sim.num_coords, sim.num_dofs) == (n, 15, 43, 34)
     assert sim.body_names == list(CH.body_names)
-    assert sim.body_masses.sum().item() == pytest.approx(45.0)
+    assert sim.skeleton.total_mass == pytest.approx(45.0)
     s = sim.get_state()
     assert s.joint_q.shape == (n, 43) and s.joint_qd.shape == (n, 34) and s.body_pos.shape == (n, 15, 3)
     # Env-local positions: every character stands at the origin at the MJCF's root height.
@@ -124,7 +127,7 @@ def test_velocities_are_com_linear_and_world_angular():
     the motion is smooth at the difference's scale (the stiff ankle damping would not be)."""
     dt = 1 / 2000
     zero = torch.zeros(28)
-    sim = Simulator(str(CH.mjcf_path), 1, kp=zero, kd=zero, torque_limit=zero + 1.0, substeps=1, sim_dt=dt)
+    sim = Simulator(str(CH.mjcf_path), 1, skeleton=CH.structure, kp=zero, kd=zero, torque_limit=zero + 1.0, substeps=1, sim_dt=dt)
     q = rest_pose(sim)
     q[:, 2] = 5.0
     for joint, angle in {"right_knee": -1.0, "left_knee": -1.0, "right_elbow": 1.0, "left_elbow": 1.0}.items():
@@ -274,7 +277,7 @@ def test_contact_bodies_restricts_the_report():
 def random_targets(rest: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
     t = rest[:, 7:].clone()
     for j, kind in enumerate(CH.joint_types):
-        c = CH.joint_coord_starts[j] - 7
+        c = CH.layout.coord_start[j] - 7
         if kind == "ball":
             t[:, c : c + 4] = quat_from_rotvec(0.3 * torch.randn(len(t), 3, generator=gen))
         else:
@@ -335,6 +338,36 @@ def test_worlds_deterministic_and_partial_reset():
     for e in (0, 2):
         assert states_equal(sa.index(e), sb.index(e))
     assert not torch.equal(sa.root_pos[1], sb.root_pos[1])
+
+
+@pytest.mark.parametrize("layout", ["one_world", "worlds"])
+def test_simulated_and_reference_com_of_one_pose_agree(layout):
+    """One mass source: the simulator set to reference poses (random times of three clips) reports the reference's
+    COM to 1e-6 m (observed: 4e-7, float32 FK) and its COM velocity to 1e-5 m/s (observed: 3e-6)."""
+    library = build_library(CH, [CH.skill_clip_path(s) for s in ("walk", "backflip", "cartwheel")], "cpu")
+    n = 12
+    clips = torch.arange(n) % library.num_clips
+    times = torch.rand(n, generator=torch.Generator().manual_seed(0), dtype=torch.float64) * library.durations[clips]
+    ref = library.sample(clips, times)
+    sim = make(n, layout=layout, shard_size=5)
+    sim.reset_envs(torch.arange(n), ref.joint_q, ref.joint_qd)
+    state = sim.get_state()
+    assert (state.com_pos - ref.com_pos).norm(dim=-1).max() < 1e-6
+    assert (state.com_vel - ref.com_vel).norm(dim=-1).max() < 1e-5
+    body_pos, body_rot = CH.structure.forward_kinematics(state.joint_q)
+    assert (state.com_pos - CH.structure.center_of_mass(body_pos, body_rot)).norm(dim=-1).max() < 1e-6
+
+
+def test_simulator_refuses_a_skeleton_whose_masses_newton_does_not_share():
+    # The simulated COM uses the skeleton's masses: physics with other masses would make it a different body's COM.
+    heavier = CH.structure.body_mass.clone()
+    heavier[CH.body_index("left_knee")] += 0.01
+    with pytest.raises(ValueError, match="body 'left_knee'.*explicit <inertial>"):
+        Simulator(str(CH.mjcf_path), 1, skeleton=dataclasses.replace(CH.structure, body_mass=heavier), kp=CH.kp,
+                  kd=CH.kd, torque_limit=CH.torque_limit)
+    renamed = dataclasses.replace(CH.structure, body_names=CH.structure.body_names[:-1] + ("hand",))
+    with pytest.raises(ValueError, match="Newton reads the bodies"):
+        Simulator(str(CH.mjcf_path), 1, skeleton=renamed, kp=CH.kp, kd=CH.kd, torque_limit=CH.torque_limit)
 
 
 def test_layouts_match():

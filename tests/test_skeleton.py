@@ -91,11 +91,11 @@ def test_fk_matches_newton_random(skeleton, newton_model):
 
 
 def test_fk_matches_newton_on_clip_frames(skeleton, newton_model):
-    from mimic.motion.library import _frames_joint_q
+    from mimic.motion.library import frames_joint_q
 
     for name in ("walk", "backflip", "cartwheel"):
         clip = load_clip(name)
-        q = torch.tensor(_frames_joint_q(clip, skeleton, {j: j for j in CLIP_JOINTS}), dtype=torch.float32)
+        q = torch.tensor(frames_joint_q(clip, skeleton, {j: j for j in CLIP_JOINTS}), dtype=torch.float32)
         frames = q[:: max(1, clip.num_frames // 5)]
         pos, _ = skeleton.forward_kinematics(frames)
         for i in range(frames.shape[0]):

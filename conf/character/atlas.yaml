@@ -53,7 +53,7 @@ end_effectors: [right_ankle, left_ankle, right_wrist, left_wrist]
 fall_contact_bodies: [root, chest, right_shoulder, right_elbow, right_wrist, left_shoulder, left_elbow, left_wrist,
                       right_hip, right_knee, left_hip, left_knee]
 
-# How scripts/retarget_clips.py makes Atlas's clips from the humanoid's (mimic.motion.retarget): local joint
+# How scripts/retarget_clips.py makes Atlas's clips from the humanoid's (mimic.authoring.retarget): local joint
 # rotations copied through clip_joints, root path scaled by the leg-length ratio (hip-to-sole 0.93 / 0.881 m, from
 # the MJCFs), hinges clamped to the MJCF ranges, and the root height corrected so a sole touches z = 0 wherever the
 # humanoid's foot is in contact (its lowest sole point below contact_height [m] and slower than contact_speed

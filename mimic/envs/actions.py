@@ -23,7 +23,7 @@ from typing import Sequence
 
 import torch
 
-from mimic.envs.joint_layout import ROOT_COORDS, JointLayout
+from mimic.motion.joint_layout import ROOT_COORDS, JointLayout
 from mimic.motion.rotations import quat_from_axis_angle, quat_to_axis_angle
 
 __all__ = ["ActionMap"]
@@ -55,20 +55,9 @@ class ActionMap:
         self.hinge_range = 2.0 * span[self.layout.hinge_ids]
         self.hinge_mid = 0.5 * (limits[self.layout.hinge_ids, 0] + limits[self.layout.hinge_ids, 1])
         self.axis_offset = torch.as_tensor(axis_offset, dtype=torch.float32, device=device)
-        self.action_dim = layout.num_coords - ROOT_COORDS
+        self.action_dim = layout.num_actuated_coords
         self.low = -torch.ones(self.action_dim, device=device)
         self.high = torch.ones(self.action_dim, device=device)
-
-    @staticmethod
-    def from_types(
-        types: Sequence[str],
-        limits: torch.Tensor | Sequence[Sequence[float]],
-        names: Sequence[str] | None = None,
-        axis_offset: Sequence[float] = (0.0, 0.0, 0.2),
-        device=None,
-    ) -> "ActionMap":
-        """From per-joint types ("ball" / "hinge", MJCF order) and [lo, hi] limits, as a character YAML gives them."""
-        return ActionMap(JointLayout.from_types(types, names, device=device), limits, axis_offset, device)
 
     def physical_bounds(self) -> tuple[torch.Tensor, torch.Tensor]:
         """[A] bounds in physical units (rad for angles, raw axis components for the axes), for reference."""

@@ -5,12 +5,10 @@ The MJCF is the single source of the structure (bodies, parents, joint types, hi
 parsed with ``mujoco``, whose body and joint order (depth-first, XML order) is also the order Newton's
 ``add_mjcf`` produces. Everything else comes from ``conf/character/<name>.yaml``.
 
-Layouts (all in the MJCF joint order, root first):
-
-* coordinates (``joint_q``, Newton's layout): free root ``[p(3), q_xyzw(4)]``, then 4 per ball, 1 per hinge;
-* DoFs (``joint_qd``): root ``[v(3), w(3)]``, then 3 per ball, 1 per hinge; ``kp``, ``kd``, ``torque_limit``
-  cover the actuated DoFs only, i.e. ``joint_qd[..., 6:]``;
-* actions: per actuated joint, a ball's axis-angle ``(theta, axis xyz)`` (4), a hinge's angle (1).
+The joint layout (coordinates, DoFs, which joints are actuated, sizes) is the skeleton's
+(:class:`mimic.motion.joint_layout.JointLayout`, ``character.layout``); ``kp``, ``kd``, ``torque_limit`` and
+``armature`` cover the actuated DoFs only, i.e. ``joint_qd[..., 6:]``. Clip files are found by
+:mod:`mimic.motion.clip_files`.
 """
 
 from __future__ import annotations
@@ -23,14 +21,14 @@ from typing import Any
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from mimic import ASSETS_DIR, CONF_DIR, PROJECT_ROOT
+from mimic import CONF_DIR, PROJECT_ROOT
 from mimic.errors import ConfigError
 from mimic.motion.clip import CLIP_LAYOUTS
-from mimic.motion.skeleton import JOINT_COORDS, JOINT_DOFS, Skeleton
+from mimic.motion.clip_files import find_clip
+from mimic.motion.joint_layout import JointLayout
+from mimic.motion.skeleton import Skeleton
 
 CHARACTER_CONF_DIR = CONF_DIR / "character"
-
-JOINT_ACTIONS = {"ball": 4, "hinge": 1}  # the paper's axis-angle targets for balls
 
 _REQUIRED_KEYS = ("name", "mjcf", "clip_layout", "clip_joints", "joints", "end_effectors",
                   "fall_contact_bodies", "skills")
@@ -45,20 +43,16 @@ def parse_mjcf(path: Path) -> Skeleton:
 
 @dataclass(frozen=True)
 class Character:
-    """A character's structure (from its MJCF) and control config (from its YAML). See the module docstring
-    for the coordinate, DoF and action layouts."""
+    """A character's structure (from its MJCF: the skeleton, its joint layout, masses) and control config (from
+    its YAML)."""
 
     name: str
     mjcf_path: Path
     clip_layout: str
-    structure: Skeleton  # bodies, parents, joint types, hinge axes, masses, COMs: all from the MJCF
-    joint_names: tuple[str, ...]  # actuated joints, MJCF order
+    structure: Skeleton  # bodies, parents, joint types and offsets, hinge axes, masses, COMs: all from the MJCF
+    joint_names: tuple[str, ...]  # actuated joints, MJCF order (the skeleton layout's)
     joint_types: tuple[str, ...]  # 'ball' | 'hinge'
-    joint_body_ids: tuple[int, ...]  # body driven by each actuated joint
     joint_axes: torch.Tensor  # [J, 3] hinge axis in its body frame; zeros for balls
-    joint_coord_starts: tuple[int, ...]  # first coordinate of each actuated joint in joint_q (root takes 0..6)
-    joint_dof_starts: tuple[int, ...]  # first DoF of each actuated joint in joint_qd (root takes 0..5)
-    joint_action_starts: tuple[int, ...]  # first action entry of each actuated joint
     joint_limits: torch.Tensor  # [J, 2] (lo, hi) rad: DeepMimic limits that scale the actions
     kp: torch.Tensor  # [num_dofs - 6] per actuated DoF
     kd: torch.Tensor  # [num_dofs - 6]
@@ -69,7 +63,12 @@ class Character:
     clip_joint_map: dict[str, int]  # clip joint name -> index into joint_names
     skills: dict[str, str]  # skill -> clip name or path, as configured
 
-    # ----- structure, forwarded from the MJCF
+    # ----- structure, forwarded from the skeleton
+    @property
+    def layout(self) -> JointLayout:
+        """Where each actuated joint lives in joint_q / joint_qd, its body, the sizes: the skeleton's."""
+        return self.structure.layout
+
     @property
     def body_names(self) -> tuple[str, ...]:
         return self.structure.body_names
@@ -100,29 +99,16 @@ class Character:
         return len(self.structure.body_names)
 
     @property
-    def num_joints(self) -> int:
-        return len(self.joint_names)
-
-    @property
     def num_coords(self) -> int:
-        return JOINT_COORDS["free"] + sum(JOINT_COORDS[t] for t in self.joint_types)
+        return self.layout.num_coords
 
     @property
     def num_dofs(self) -> int:
-        return JOINT_DOFS["free"] + sum(JOINT_DOFS[t] for t in self.joint_types)
-
-    @property
-    def num_actuated_dofs(self) -> int:
-        return self.num_dofs - JOINT_DOFS["free"]
+        return self.layout.num_dofs
 
     @property
     def action_dim(self) -> int:
-        return sum(JOINT_ACTIONS[t] for t in self.joint_types)
-
-    @property
-    def state_dim(self) -> int:
-        # phase + root height + per body (position 3 + quaternion 4 + linear velocity 3 + angular velocity 3)
-        return 2 + 13 * self.num_bodies
+        return self.layout.num_actuated_coords
 
     @property
     def total_mass(self) -> float:
@@ -164,27 +150,7 @@ class Character:
 
     def skill_clip_path(self, skill: str) -> Path:
         """The clip file of ``skill``, resolved as described in conf/character/*.yaml."""
-        return resolve_clip_path(self.skill_clip(skill), self.clip_layout)
-
-
-def resolve_clip_path(clip: str, clip_layout: str) -> Path:
-    """Find a clip file: a path (absolute or relative to the project root), else a name searched in
-    assets/motions/, then in pybullet_data's DeepMimic motions as ``<layout>_<name>.txt`` and ``<name>.txt``."""
-    candidates = [Path(clip) if Path(clip).is_absolute() else PROJECT_ROOT / clip]
-    with_ext = clip if Path(clip).suffix else f"{clip}.txt"
-    candidates.append(ASSETS_DIR / "motions" / with_ext)
-    try:
-        import pybullet_data
-
-        motions = Path(pybullet_data.getDataPath()) / "data" / "motions"
-        name = Path(with_ext)
-        candidates += [motions / name.parent / f"{clip_layout}_{name.name}", motions / name]
-    except ImportError:
-        pass  # pybullet_data is optional: clips may all live in assets/motions
-    for path in candidates:
-        if path.is_file():
-            return path.resolve()
-    raise FileNotFoundError(f"clip '{clip}' not found; looked at: {[str(p) for p in candidates]}")
+        return find_clip(self.skill_clip(skill), self.clip_layout)
 
 
 def available_characters() -> list[str]:
@@ -220,25 +186,16 @@ def character_from_config(cfg: Mapping[str, Any]) -> Character:
         raise FileNotFoundError(f"{label}: mjcf: file not found: {mjcf_path}")
     structure = parse_mjcf(mjcf_path)
 
-    actuated = [(b, n, t) for b, (n, t) in enumerate(zip(structure.joint_names, structure.joint_types))
-                if t in JOINT_ACTIONS]
-    unnamed = [structure.body_names[b] for b, n, _ in actuated if n is None]
+    joints = structure.layout
+    unnamed = [structure.body_names[b] for b, n in zip(joints.body_ids, joints.names) if n is None]
     if unnamed:
         raise ValueError(f"{label}: mjcf: the joints of bodies {unnamed} have no name; the YAML refers to joints by name")
-    joint_names = tuple(n for _, n, _ in actuated)
-    joint_types = tuple(t for _, _, t in actuated)
+    joint_names, joint_types = joints.names, joints.types
     gains = _validated_gains(cfg["joints"], joint_names, label)
 
-    coord_starts, dof_starts, action_starts = [], [], []
-    coord, dof, action = JOINT_COORDS["free"], JOINT_DOFS["free"], 0
     kp, kd, torque_limit, armature = [], [], [], []
     default_armature = float(cfg.get("armature", 0.0))
-    for name, kind in zip(joint_names, joint_types):
-        coord_starts.append(coord)
-        dof_starts.append(dof)
-        action_starts.append(action)
-        coord, dof, action = coord + JOINT_COORDS[kind], dof + JOINT_DOFS[kind], action + JOINT_ACTIONS[kind]
-        n = JOINT_DOFS[kind]
+    for name, n in zip(joint_names, joints.dofs_per_joint):
         kp += [gains[name]["kp"]] * n
         kd += [gains[name]["kd"]] * n
         torque_limit += [gains[name]["torque_limit"]] * n
@@ -255,11 +212,7 @@ def character_from_config(cfg: Mapping[str, Any]) -> Character:
         structure=structure,
         joint_names=joint_names,
         joint_types=joint_types,
-        joint_body_ids=tuple(b for b, _, _ in actuated),
-        joint_axes=structure.hinge_axis[[b for b, _, _ in actuated]].clone(),
-        joint_coord_starts=tuple(coord_starts),
-        joint_dof_starts=tuple(dof_starts),
-        joint_action_starts=tuple(action_starts),
+        joint_axes=structure.hinge_axis[list(joints.body_ids)].clone(),
         joint_limits=torch.tensor([gains[n]["limits"] for n in joint_names], dtype=torch.float32),
         kp=torch.tensor(kp, dtype=torch.float32),
         kd=torch.tensor(kd, dtype=torch.float32),

@@ -11,35 +11,13 @@ from omegaconf import DictConfig, OmegaConf
 from mimic.envs.character import Character, load_character
 from mimic.envs.mimic_env import EnvSettings, MimicEnv
 from mimic.envs.tasks import make_task
-from mimic.errors import ConfigError
 from mimic.motion.clip import CLIP_LAYOUTS, load_clip
+from mimic.motion.clip_files import skill_clip_files
 from mimic.motion.library import MotionLibrary
 
 
 def _plain(cfg: Any) -> Any:
     return OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
-
-
-def skill_clips(character: Character, skill: Mapping[str, Any]) -> list[str]:
-    """Clip files of a skill config: ``name`` resolves through the character's own skill table (``skill=walk``
-    means that character's walk); ``clips`` (a list of skill names or clip files) overrides it for multi-clip
-    skills. Anything else is an error that lists the character's skills."""
-    entries = skill.get("clips") or [skill["name"]]
-    key = "skill.clips" if skill.get("clips") else "skill.name"
-    files = []
-    for entry in entries:
-        path = Path(str(entry))
-        if entry in character.skills:
-            files.append(str(character.skill_clip_path(str(entry))))
-        elif path.is_file():
-            files.append(str(path))
-        elif path.suffix or len(path.parts) > 1:  # meant as a file
-            raise FileNotFoundError(f"{key}: no clip file {str(entry)!r} (from {Path.cwd()}), and it is not a "
-                                    f"skill of character '{character.name}' either")
-        else:
-            raise ConfigError(f"{key}: character '{character.name}' has no skill {str(entry)!r} (skills: "
-                              f"{sorted(character.skills)}) and there is no file of that name")
-    return files
 
 
 def skill_fall_contact_body_ids(character: Character, skill: Mapping[str, Any]) -> tuple[int, ...]:
@@ -52,7 +30,7 @@ def skill_fall_contact_body_ids(character: Character, skill: Mapping[str, Any]) 
     return character.body_ids(bodies, f"skill '{skill.get('name', '?')}': fall_contact_bodies")
 
 
-def build_library(character: Character, clip_files: list[str], device: str) -> MotionLibrary:
+def build_library(character: Character, clip_files: list[Path], device: str) -> MotionLibrary:
     layout = CLIP_LAYOUTS[character.clip_layout]
     clips = [load_clip(path, layout=layout) for path in clip_files]
     joint_map = {clip_joint: character.joint_names[j] for clip_joint, j in character.clip_joint_map.items()}
@@ -66,7 +44,8 @@ def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: 
     env_cfg = _plain(cfg["env"])
     character = load_character(_plain(cfg["character"]))
     skill = _plain(cfg["skill"])
-    library = build_library(character, skill_clips(character, skill), env_cfg["device"])
+    clip_files = skill_clip_files(skill, character.skills, character.clip_layout, character.name)
+    library = build_library(character, clip_files, env_cfg["device"])
     fall_contact_body_ids = skill_fall_contact_body_ids(character, skill)
     settings = EnvSettings(
         num_envs=int(num_envs if num_envs is not None else env_cfg["num_envs"]),

@@ -22,11 +22,11 @@ from torchrl.envs import EnvBase
 
 from mimic.envs.actions import ActionMap
 from mimic.envs.character import Character
-from mimic.envs.joint_layout import JointLayout
 from mimic.envs.observations import mimic_observation, mimic_observation_dim
 from mimic.envs.rewards import ImitationReward, task_mix
 from mimic.envs.sim import Simulator
 from mimic.envs.tasks.base import Task
+from mimic.motion.joint_layout import ROOT_COORDS
 from mimic.motion.library import MotionLibrary
 from mimic.motion.state import CharacterState
 
@@ -88,14 +88,15 @@ class MimicEnv(EnvBase):
         self.fall_contact_body_ids = tuple(character.fall_contact_body_ids if fall_contact_body_ids is None
                                            else fall_contact_body_ids)
         self.sim = Simulator(
-            str(character.mjcf_path), n, device=str(device), sim_dt=1.0 / (settings.policy_hz * settings.substeps),
+            str(character.mjcf_path), n, skeleton=character.structure, device=str(device),
+            sim_dt=1.0 / (settings.policy_hz * settings.substeps),
             substeps=settings.substeps, kp=character.kp, kd=character.kd, torque_limit=character.torque_limit,
             layout=settings.layout, shard_size=settings.shard_size, threads=settings.sim_threads,
             contact_bodies=list(self.fall_contact_body_ids), armature=character.armature,
             iterations=settings.solver_iterations, ls_iterations=settings.solver_ls_iterations,
             njmax=settings.njmax, nconmax=settings.nconmax,
         )
-        self.layout = JointLayout.from_types(character.joint_types, character.joint_names, device=device)
+        self.layout = character.layout.to(device)
         self.action_map = ActionMap(self.layout, character.joint_limits, device=device)
         self.imitation_reward = ImitationReward.from_config(
             reward_cfg, self.layout, torch.tensor(character.end_effector_ids), device=device
@@ -186,10 +187,10 @@ class MimicEnv(EnvBase):
 
     def set_resume_state(self, state: dict[str, torch.Tensor]) -> None:
         n = self.batch_size[0]
-        if state["joint_q"].shape != (n, self.sim.num_coords):
+        if state["joint_q"].shape != (n, self.character.num_coords):
             raise ValueError(
                 f"checkpointed env state is for {state['joint_q'].shape[0]} envs of {state['joint_q'].shape[1]} "
-                f"coordinates; this env has {n} of {self.sim.num_coords}"
+                f"coordinates; this env has {n} of {self.character.num_coords}"
             )
         # First, so that goals for another number of envs raise before anything has changed.
         task_state = {key[len("task."):]: value for key, value in state.items() if key.startswith("task.")}
@@ -336,4 +337,4 @@ class MimicEnv(EnvBase):
 
     def _action_of(self, joint_q: torch.Tensor) -> torch.Tensor:
         """[N, A] normalized action whose PD targets are the joints of the poses ``joint_q`` (root dropped)."""
-        return self.action_map.targets_to_action(joint_q[:, 7:])
+        return self.action_map.targets_to_action(joint_q[:, ROOT_COORDS:])

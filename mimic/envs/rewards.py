@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import torch
 
-from mimic.envs.joint_layout import JointLayout
+from mimic.motion.joint_layout import JointLayout
 from mimic.motion.rotations import heading_quat_inv, quat_diff_angle, quat_rotate
 from mimic.motion.state import CharacterState
 

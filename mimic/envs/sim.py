@@ -44,7 +44,8 @@ import warp as wp
 
 import newton
 from mimic.motion.rotations import quat_normalize, quat_rotate, quat_to_rotvec
-from mimic.motion.skeleton import ROOT_COORDS, ROOT_DOFS
+from mimic.motion.joint_layout import ROOT_COORDS, ROOT_DOFS
+from mimic.motion.skeleton import Skeleton
 from mimic.motion.state import CharacterState
 
 __all__ = ["Simulator", "NATIVE_LOG"]
@@ -143,6 +144,28 @@ def _character_builder(mjcf_path: str, kp, kd, torque_limit, friction: float, ar
     for s in range(builder.shape_count):
         builder.shape_material_mu[s] = friction
     return builder
+
+
+def _check_matches_skeleton(builder: newton.ModelBuilder, skeleton: Skeleton, mjcf_path: str) -> None:
+    """Newton's reading of the MJCF must be the skeleton's (MuJoCo's): same bodies and joint layout, and the same
+    masses and COMs, since the simulated COM is computed from the skeleton's masses like the reference's."""
+    names = [label.rsplit("/", 1)[-1] for label in builder.body_label]
+    if names != list(skeleton.body_names):
+        raise ValueError(f"{mjcf_path}: Newton reads the bodies {names}, MuJoCo {list(skeleton.body_names)}")
+    sizes = (builder.joint_coord_count, builder.joint_dof_count)
+    if sizes != (skeleton.num_coords, skeleton.num_dofs):
+        raise ValueError(f"{mjcf_path}: Newton lays out {sizes} joint coordinates / DoFs, the skeleton "
+                         f"{(skeleton.num_coords, skeleton.num_dofs)}")
+    mass = torch.tensor(builder.body_mass, dtype=torch.float64)
+    com = torch.tensor(np.array(builder.body_com), dtype=torch.float64)
+    mass_off = (mass - skeleton.body_mass.double()).abs() > 1e-6 * mass.abs().clamp_min(1.0)
+    com_off = ((com - skeleton.body_com.double()).abs() > 1e-6).any(-1)
+    differ = torch.nonzero(mass_off | com_off).flatten().tolist()
+    if differ:
+        b = differ[0]
+        raise ValueError(f"{mjcf_path}: Newton and MuJoCo read body '{names[b]}' differently (mass {mass[b]:.6g} vs "
+                         f"{skeleton.body_mass[b]:.6g} kg, COM {com[b].tolist()} vs {skeleton.body_com[b].tolist()}); "
+                         f"give every body an explicit <inertial>")
 
 
 def _scene(character: newton.ModelBuilder, copies: int, separate_worlds: bool, origins: np.ndarray,
@@ -413,11 +436,15 @@ class Simulator:
 
     Tensors returned by :meth:`get_state` and :meth:`ground_contacts` may be views of simulator memory: they
     hold until the next :meth:`step` or :meth:`reset_envs`; ``clone()`` them to keep them longer.
+
+    ``skeleton`` is the character's structure as the reference uses it: its sizes are the simulator's, and the
+    state's COM is computed from its masses and COMs, so that simulated and reference COM of one pose agree;
+    Newton's reading of the MJCF is checked against it at construction.
     """
 
-    def __init__(self, mjcf_path: str, num_envs: int, *, device: str = "cpu", sim_dt: float = 1 / 240,
-                 substeps: int = 8, kp, kd, torque_limit, layout: str = "auto", shard_size: int = 32,
-                 env_spacing: float = 3.0, contact_bodies: list[int] | None = None, friction: float = 0.9,
+    def __init__(self, mjcf_path: str, num_envs: int, *, skeleton: Skeleton, device: str = "cpu",
+                 sim_dt: float = 1 / 240, substeps: int = 8, kp, kd, torque_limit, layout: str = "auto",
+                 shard_size: int = 32, env_spacing: float = 3.0, contact_bodies: list[int] | None = None, friction: float = 0.9,
                  graph: bool = True, threads: int = 1, njmax: int = 200, nconmax: int = 100, armature=None,
                  iterations: int | None = None, ls_iterations: int | None = None):
         init_warp()
@@ -430,13 +457,12 @@ class Simulator:
             raise ValueError("layout 'one_world' runs MuJoCo C and needs device='cpu'")
         self.layout, self.num_envs, self.sim_dt, self.substeps = layout, num_envs, sim_dt, substeps
         character = _character_builder(mjcf_path, kp, kd, torque_limit, friction, armature)
-        self.num_bodies = character.body_count
-        self.num_coords = character.joint_coord_count
-        self.num_dofs = character.joint_dof_count
-        self.body_names = [label.rsplit("/", 1)[-1] for label in character.body_label]
-        self.body_masses = torch.tensor(character.body_mass, dtype=torch.float32, device=self.device)
-        self.body_com = torch.tensor(np.array(character.body_com), dtype=torch.float32, device=self.device)
-        self._total_mass = self.body_masses.sum()
+        _check_matches_skeleton(character, skeleton, mjcf_path)
+        self.skeleton = skeleton.to(self.device)  # masses and COMs of the simulated COM: the reference's own
+        self.num_bodies = skeleton.num_bodies
+        self.num_coords = skeleton.num_coords
+        self.num_dofs = skeleton.num_dofs
+        self.body_names = list(skeleton.body_names)
         self._contact_mask = None
         if contact_bodies is not None:
             self._contact_mask = torch.zeros(self.num_bodies, dtype=torch.bool, device=self.device)
@@ -502,15 +528,13 @@ class Simulator:
         if self._origins is not None:
             body_pos = body_pos - self._origins[:, None, :]
             joint_q = torch.cat([joint_q[:, :3] - self._origins, joint_q[:, 3:]], dim=1)
-        com = body_pos + quat_rotate(body_rot, self.body_com)
-        mass = self.body_masses[:, None]
         return CharacterState(
             root_pos=body_pos[:, 0], root_rot=body_rot[:, 0],
             root_lin_vel=body_qd[:, 0, :3], root_ang_vel=body_qd[:, 0, 3:],
             joint_q=joint_q, joint_qd=joint_qd,
             body_pos=body_pos, body_rot=body_rot, body_lin_vel=body_qd[..., :3], body_ang_vel=body_qd[..., 3:],
-            com_pos=(com * mass).sum(1) / self._total_mass,
-            com_vel=(body_qd[..., :3] * mass).sum(1) / self._total_mass,
+            com_pos=self.skeleton.center_of_mass(body_pos, body_rot),
+            com_vel=self.skeleton.center_of_mass_velocity(body_qd[..., :3]),
         )
 
     def reset_envs(self, env_ids: torch.Tensor, joint_q: torch.Tensor, joint_qd: torch.Tensor) -> None:

@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from mimic.motion.clip_files import find_clip
+from mimic.motion.joint_layout import BALL, HINGE
 from mimic.motion.rotations import yup_to_zup_quat
 
 __all__ = [
@@ -32,14 +34,10 @@ __all__ = [
     "DRAGON_LAYOUT",
     "CLIP_LAYOUTS",
     "MotionClip",
-    "available_clips",
-    "clip_path",
     "load_clip",
     "parse_clip",
 ]
 
-BALL = "ball"
-HINGE = "hinge"
 _JOINT_WIDTH = {BALL: 4, HINGE: 1}
 # Below this norm a stored quaternion carries no direction to normalize; it is a broken file, not noise.
 _MIN_QUAT_NORM = 1e-6
@@ -243,43 +241,10 @@ def _index_of(name: str, names: tuple[str, ...], what: str, clip: str) -> int:
         raise KeyError(f"clip {clip!r} has no {what} {name!r}; it has {list(names)}") from None
 
 
-# ---------------------------------------------------------------------------------------------------------
-# Locating clips
-
-
-def _motions_dir() -> Path:
-    import pybullet_data
-
-    return Path(pybullet_data.getDataPath()) / "data" / "motions"
-
-
-def available_clips() -> list[str]:
-    """Names :func:`load_clip` resolves in pybullet_data: the humanoid3d clips (``walk``, ``backflip``, ...)
-    and the walker clips (``walker/turn_left0``, ...). All use :data:`HUMANOID3D_LAYOUT`."""
-    root = _motions_dir()
-    names = sorted(p.stem[len("humanoid3d_") :] for p in root.glob("humanoid3d_*.txt"))
-    names += sorted(f"walker/{p.stem}" for p in (root / "walker").glob("*.txt"))
-    return names
-
-
-def clip_path(name_or_path: str | Path) -> Path:
-    """The file of a clip: an existing file path as given, else a name from :func:`available_clips`."""
-    path = Path(name_or_path)
-    if path.is_file():
-        return path
-    name = str(name_or_path)
-    root = _motions_dir()
-    candidate = root / (f"{name}.txt" if name.startswith("walker/") else f"humanoid3d_{name}.txt")
-    if "/" not in name.removeprefix("walker/") and candidate.is_file():
-        return candidate
-    raise FileNotFoundError(
-        f"no clip file {name_or_path!r} and no clip of that name in {root}; available: {available_clips()}"
-    )
-
-
 def load_clip(name_or_path: str | Path, layout: ClipLayout = HUMANOID3D_LAYOUT) -> MotionClip:
-    """Read a DeepMimic clip (a name from :func:`available_clips` or a path) into a :class:`MotionClip`."""
-    path = clip_path(name_or_path)
+    """Read a DeepMimic clip (a path, or a name as :func:`mimic.motion.clip_files.find_clip` resolves it) into a
+    :class:`MotionClip`."""
+    path = find_clip(name_or_path)
     try:
         raw = path.read_bytes()
     except OSError as exc:

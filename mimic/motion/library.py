@@ -54,7 +54,7 @@ class MotionLibraryError(ValueError):
     """Clips that do not fit the skeleton they are meant to drive."""
 
 
-def _frames_joint_q(clip: MotionClip, skeleton: Skeleton, joint_map: Mapping[str, str]) -> np.ndarray:
+def frames_joint_q(clip: MotionClip, skeleton: Skeleton, joint_map: Mapping[str, str]) -> np.ndarray:
     """[F, num_coords] joint coordinates of every frame, in the skeleton's layout."""
     q = np.zeros((clip.num_frames, skeleton.num_coords))
     q[:, 0:3] = clip.root_pos
@@ -137,7 +137,7 @@ def _slerp_arcs(q0: torch.Tensor, q1: torch.Tensor) -> tuple[torch.Tensor, torch
     return theta, torch.where(sin_theta > 0, tangent, 0.0)
 
 
-class _InterpolatedPose:
+class InterpolatedPose:
     """The interpolated pose of a library's frames, its FK and the exact velocities of both, in float64.
 
     Interval f runs from frame f to frame ``i1[f]``; ``__call__(f, alpha)`` evaluates it at fraction alpha.
@@ -241,7 +241,7 @@ class MotionLibrary:
         frame_q, offsets, counts = [], [], []
         n = 0
         for clip in clips:
-            frame_q.append(torch.tensor(_frames_joint_q(clip, sk, joint_map), **f64))
+            frame_q.append(torch.tensor(frames_joint_q(clip, sk, joint_map), **f64))
             offsets.append(n)
             counts.append(clip.num_frames)
             n += clip.num_frames
@@ -261,7 +261,7 @@ class MotionLibrary:
         nxt = torch.where(is_last, torch.arange(n), torch.arange(n) + 1)
         dt = ft[nxt] - ft
         dt = torch.where(is_last, 1.0, dt)  # a clip's last frame starts no interval; keeps its rates finite
-        pose = _InterpolatedPose(sk, q, nxt, dt)
+        pose = InterpolatedPose(sk, q, nxt, dt)
 
         # Nodes: every frame interval in equal steps that turn no body by more than node_arc, then each clip's last
         # frame. Each node is evaluated from the interval it starts (f, a) and from the one it ends (f_end, a_end):

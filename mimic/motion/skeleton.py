@@ -1,25 +1,25 @@
 """A character's joint tree, read from its MJCF, and batched forward kinematics in torch.
 
-The joint coordinate layout matches Newton's (and MuJoCo's qpos order, with xyzw quaternions): a free root
-``[p(3), q(4)]``, then per body in tree order a ball joint's quaternion (4 coords, 3 DoFs), a hinge's angle (1, 1)
-or nothing for a welded body.
+The Skeleton is the one description of a character's structure that the reference (motion library) and the
+simulation both use: bodies, parents, rest offsets, masses and COMs as MuJoCo's compiler reads them from the MJCF,
+each body's joint type and its offsets into joint_q / joint_qd (the layout of :mod:`mimic.motion.joint_layout`:
+a free root ``[p(3), q(4)]``, then per body in tree order a ball joint's quaternion (4 coords, 3 DoFs), a hinge's
+angle (1, 1) or nothing for a welded body), and the :class:`JointLayout` of its actuated joints.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from mimic.motion import rotations as rot
+from mimic.motion.joint_layout import BALL, FIXED, FREE, HINGE, JOINT_COORDS, JOINT_DOFS, JointLayout
 
-FREE, BALL, HINGE, FIXED = "free", "ball", "hinge", "fixed"
-# Coordinates and DoFs per joint type (Newton's and MuJoCo's layout): the one definition the project uses.
-JOINT_COORDS = {FREE: 7, BALL: 4, HINGE: 1, FIXED: 0}
-JOINT_DOFS = {FREE: 6, BALL: 3, HINGE: 1, FIXED: 0}
-ROOT_COORDS, ROOT_DOFS = JOINT_COORDS[FREE], JOINT_DOFS[FREE]
+__all__ = ["Skeleton", "SkeletonError", "FREE", "BALL", "HINGE", "FIXED"]
 
 
 class SkeletonError(ValueError):
@@ -136,6 +136,11 @@ class Skeleton:
     def total_mass(self) -> float:
         return float(self.body_mass.sum())
 
+    @functools.cached_property
+    def layout(self) -> JointLayout:
+        """The actuated joints' layout, its index tensors on the skeleton's device."""
+        return JointLayout.of(self, device=self.local_pos.device)
+
     def body_index(self, name: str) -> int:
         try:
             return self.body_names.index(name)
@@ -143,8 +148,8 @@ class Skeleton:
             raise KeyError(f"no body '{name}' in the skeleton; bodies: {', '.join(self.body_names)}") from None
 
     def to(self, device) -> "Skeleton":
-        kw = {k: (v.to(device) if isinstance(v, torch.Tensor) else v) for k, v in self.__dict__.items()}
-        return Skeleton(**kw)
+        kw = {f.name: getattr(self, f.name) for f in fields(self)}  # not the cached layout: rebuilt on the device
+        return Skeleton(**{k: (v.to(device) if isinstance(v, torch.Tensor) else v) for k, v in kw.items()})
 
     # ------------------------------------------------------------------ kinematics
     def local_rotations(self, joint_q: torch.Tensor) -> torch.Tensor:
@@ -189,6 +194,11 @@ class Skeleton:
         return body_pos + rot.quat_rotate(body_rot, self.body_com.to(body_pos))
 
     def center_of_mass(self, body_pos: torch.Tensor, body_rot: torch.Tensor) -> torch.Tensor:
-        """[N, 3] whole-character centre of mass."""
+        """[N, 3] whole-character centre of mass from body origins [N, B, 3] and rotations [N, B, 4]."""
         m = self.body_mass.to(body_pos)
         return (self.body_com_world(body_pos, body_rot) * m[:, None]).sum(1) / m.sum()
+
+    def center_of_mass_velocity(self, body_com_vel: torch.Tensor) -> torch.Tensor:
+        """[N, 3] whole-character COM velocity from the bodies' COM velocities [N, B, 3]."""
+        m = self.body_mass.to(body_com_vel)
+        return (body_com_vel * m[:, None]).sum(1) / m.sum()

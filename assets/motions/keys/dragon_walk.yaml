@@ -6,7 +6,7 @@
 # z > 0 yaws left; pitch hinges: > 0 swings the child forward; wing elbow/wrist hinges: > 0 sweeps the outer part
 # back), metres for root height/sway offsets. Phases in [0, 1) of the cycle; phase 0 is the left hind touchdown.
 # `python scripts/author_creature_clips.py dragon_walk` writes assets/motions/dragon_walk.txt; the contact
-# clean-up plants each stance foot exactly (mimic/motion/keyframes.py), so leg keys need only be roughly right.
+# clean-up plants each stance foot exactly (mimic/authoring/keyframes.py), so leg keys need only be roughly right.
 character: dragon
 cycle_s: 1.2
 speed: 0.6  # m/s, along +x

@@ -4,7 +4,7 @@
 # hinges: > 0 swings the child forward), metres for root height/sway offsets. Phases in [0, 1) of the cycle.
 # Phase 0 is the left foot's touchdown. `python scripts/author_creature_clips.py trex_walk` writes
 # assets/motions/trex_walk.txt; the contact clean-up then plants each stance foot exactly (see
-# mimic/motion/keyframes.py), so the leg keys below only need to be roughly right in stance.
+# mimic/authoring/keyframes.py), so the leg keys below only need to be roughly right in stance.
 character: trex
 cycle_s: 1.0
 speed: 0.7  # m/s, along +x

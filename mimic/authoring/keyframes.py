@@ -41,7 +41,7 @@ import torch
 import yaml
 
 from mimic.motion import rotations as rot
-from mimic.motion.skeleton import BALL, FIXED, HINGE, Skeleton
+from mimic.motion.skeleton import BALL, FIXED, Skeleton
 
 __all__ = [
     "ROOT_CHANNELS",
@@ -276,9 +276,6 @@ class CreatureModel:
     rest root height and the corners of each body's box geoms (feet must be boxes)."""
 
     skeleton: Skeleton
-    joint_names: tuple[str, ...]  # actuated joints, MJCF order (= the clip layout's order)
-    joint_types: tuple[str, ...]
-    joint_bodies: tuple[int, ...]  # skeleton body of each joint
     hinge_axes: dict[str, tuple[float, float, float]]
     hinge_ranges: dict[str, tuple[float, float]]  # rad; absent for unlimited hinges
     rest_root: tuple[float, float, float]
@@ -290,20 +287,14 @@ class CreatureModel:
 
         model = mujoco.MjModel.from_xml_path(str(path))
         skeleton = Skeleton.from_mujoco(model, source=str(path))
-        names, types, bodies, axes, ranges = [], [], [], {}, {}
-        kinds = {int(mujoco.mjtJoint.mjJNT_BALL): BALL, int(mujoco.mjtJoint.mjJNT_HINGE): HINGE}
+        axes, ranges = {}, {}
         for j in range(model.njnt):
-            kind = kinds.get(int(model.jnt_type[j]))
-            if kind is None:
-                continue  # the free root
+            if int(model.jnt_type[j]) != int(mujoco.mjtJoint.mjJNT_HINGE):
+                continue
             name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
-            names.append(name)
-            types.append(kind)
-            bodies.append(int(model.jnt_bodyid[j]) - 1)
-            if kind == HINGE:
-                axes[name] = tuple(float(a) for a in model.jnt_axis[j])
-                if model.jnt_limited[j]:
-                    ranges[name] = (float(model.jnt_range[j, 0]), float(model.jnt_range[j, 1]))
+            axes[name] = tuple(float(a) for a in model.jnt_axis[j])
+            if model.jnt_limited[j]:
+                ranges[name] = (float(model.jnt_range[j, 0]), float(model.jnt_range[j, 1]))
         corners: dict[str, list] = {}
         signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=np.float64)
         for g in range(model.ngeom):
@@ -316,14 +307,25 @@ class CreatureModel:
             corners.setdefault(body, []).append(local.numpy() + model.geom_pos[g])
         return cls(
             skeleton=skeleton,
-            joint_names=tuple(names),
-            joint_types=tuple(types),
-            joint_bodies=tuple(bodies),
             hinge_axes=axes,
             hinge_ranges=ranges,
             rest_root=tuple(float(v) for v in model.body_pos[1]),
             box_corners={b: np.concatenate(c) for b, c in corners.items()},
         )
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Actuated joints, MJCF order (= the clip layout's order)."""
+        return self.skeleton.layout.names
+
+    @property
+    def joint_types(self) -> tuple[str, ...]:
+        return self.skeleton.layout.types
+
+    @property
+    def joint_bodies(self) -> tuple[int, ...]:
+        """Skeleton body of each actuated joint."""
+        return self.skeleton.layout.body_ids
 
     def leg_chain(self, foot: str) -> list[str]:
         """Joints from the foot up to (and including) the first joint whose parent body branches: the leg the

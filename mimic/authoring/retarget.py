@@ -36,7 +36,7 @@ import torch
 
 from mimic.motion import rotations as rot
 from mimic.motion.clip import BALL, HINGE, ClipLayout, MotionClip
-from mimic.motion.library import _frames_joint_q, _InterpolatedPose
+from mimic.motion.library import frames_joint_q, InterpolatedPose
 from mimic.motion.skeleton import Skeleton
 
 __all__ = [
@@ -432,7 +432,7 @@ def interval_sole_heights(joint_q: torch.Tensor, frame_times: torch.Tensor, kin:
     t = torch.as_tensor(frame_times, dtype=q.dtype)
     nxt = torch.cat([torch.arange(1, f), torch.tensor([f - 1])])
     dt = torch.cat([t[1:] - t[:-1], t.new_ones(1)])
-    pose = _InterpolatedPose(kin.skeleton, q, nxt, dt)
+    pose = InterpolatedPose(kin.skeleton, q, nxt, dt)
     a = alphas.to(q)
     interval = torch.arange(f - 1).repeat_interleave(a.numel())
     out = pose(interval, a.repeat(f - 1))
@@ -486,11 +486,11 @@ def retarget_clip(clip: MotionClip, source: RetargetKinematics, target: Retarget
     ``target`` (clip joints -> target bodies by ``target_map``), written in the target's clip ``layout``."""
     check_compatible(source.skeleton, target.skeleton, [(source_map[j], target_map[j]) for j in target_map
                                                         if j in source_map])
-    src_q = torch.tensor(_frames_joint_q(clip, source.skeleton, source_map))
+    src_q = torch.tensor(frames_joint_q(clip, source.skeleton, source_map))
     times = torch.tensor(clip.frame_times)
 
     # 1. copy rotations: the target's joint_q from the clip's joints, as the motion library would build it.
-    dst_q = torch.tensor(_frames_joint_q(clip, target.skeleton, target_map))
+    dst_q = torch.tensor(frames_joint_q(clip, target.skeleton, target_map))
     sk = target.skeleton
     # 3. joint limits.
     for b, kind in enumerate(sk.joint_types):

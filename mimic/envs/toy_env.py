@@ -1,4 +1,5 @@
-"""A small batched env with the interface of ``mimic.envs.mimic_env.MimicEnv``, for testing the learner.
+"""A small batched env with the interface of ``mimic.envs.mimic_env.MimicEnv`` and no physics, for exercising the
+learner: the tests and ``scripts/bench_learning.py --toy`` train on it.
 
 N point masses in R^A follow a target moving on a circle-like path (the "reference motion"). The action is a
 velocity command; the reward exp(-k |x - target|^2) is in (0, 1], so ``max_step_reward = 1``. A mass that strays
