@@ -199,7 +199,7 @@ class JointCfg:
 
 @dataclass
 class RetargetCfg:
-    """How scripts/retarget_clips.py makes this character's clips from another's (mimic.motion.retarget)."""
+    """How scripts/retarget_clips.py makes this character's clips from another's (mimic.authoring.retarget)."""
 
     source: str = MISSING  # character whose clips are retargeted
     clips: Dict[str, str] = MISSING  # output clip -> the source's skill

@@ -139,8 +139,8 @@ def test_coordinate_conversions_are_inverse(built):
     state = model.state()
     q = wp.to_torch(state.joint_q).view(2, -1)
     q[1, :3] += torch.tensor([0.2, -0.1, 0.3])
-    q[1, ch.joint_coord_starts[ch.joint_index("right_knee")]] = -0.4
-    chest = ch.joint_coord_starts[ch.joint_index("chest")]
+    q[1, ch.layout.coord_start[ch.joint_index("right_knee")]] = -0.4
+    chest = ch.layout.coord_start[ch.joint_index("chest")]
     q[0, chest : chest + 4] = torch.tensor([0.0, 0.0, 0.6, 0.8])
     before = mj_data.qpos.copy()
     qpos, qvel = nwa.mujoco_coords_of(solver, model, state, mj_model.nq, mj_model.nv)

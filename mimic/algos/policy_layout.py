@@ -10,6 +10,8 @@ and action exactly, so a layout that drifts from the env fails the export instea
 
 from __future__ import annotations
 
+from mimic.motion.joint_layout import ROOT_COORDS
+
 HEADING_FRAME = ("heading frame: origin at the root's ground projection, rotated about +z by the root's heading "
                  "(yaw of the root's +x axis); z up, SI units")
 # Per joint type: what its action entries are (mimic/envs/actions.py).
@@ -35,7 +37,8 @@ def _checked(slices: list[dict], dim: int, what: str) -> list[dict]:
 
 def action_layout(character, action_dim: int) -> list[dict]:
     """One slice per actuated joint: its name, type, entries and joint limits [lo, hi] (rad)."""
-    starts = list(character.joint_action_starts) + [action_dim]
+    # An action shares joint_q's layout without the root (4 entries per ball, 1 per hinge).
+    starts = [start - ROOT_COORDS for start in character.layout.coord_start] + [action_dim]
     parts = []
     for j, (name, kind) in enumerate(zip(character.joint_names, character.joint_types)):
         width = starts[j + 1] - starts[j]

@@ -12,8 +12,8 @@ from mimic.config import EnvCfg, RewardCfg, SkillCfg, TaskCfg, typed_section
 from mimic.envs.character import Character, load_character
 from mimic.envs.mimic_env import MimicEnv
 from mimic.envs.tasks import make_task
-from mimic.errors import ConfigError
 from mimic.motion.clip import CLIP_LAYOUTS, load_clip
+from mimic.motion.clip_files import skill_clip_files
 from mimic.motion.library import MotionLibrary
 
 
@@ -22,26 +22,11 @@ def _skill(skill: SkillCfg | Mapping) -> SkillCfg:
 
 
 def skill_clips(character: Character, skill: SkillCfg | Mapping) -> list[str]:
-    """Clip files of a skill config: ``name`` resolves through the character's own skill table (``skill=walk``
-    means that character's walk); ``clips`` (a list of skill names or clip files) overrides it for multi-clip
-    skills. Anything else is an error that lists the character's skills."""
+    """Clip files of a skill config (``mimic.motion.clip_files.skill_clip_files``: ``clips`` if given, else
+    ``[name]``, each a skill of the character or a clip path or name)."""
     skill = _skill(skill)
-    entries = skill.clips or [skill.name]
-    key = "skill.clips" if skill.clips else "skill.name"
-    files = []
-    for entry in entries:
-        path = Path(str(entry))
-        if entry in character.skills:
-            files.append(str(character.skill_clip_path(str(entry))))
-        elif path.is_file():
-            files.append(str(path))
-        elif path.suffix or len(path.parts) > 1:  # meant as a file
-            raise FileNotFoundError(f"{key}: no clip file {str(entry)!r} (from {Path.cwd()}), and it is not a "
-                                    f"skill of character '{character.name}' either")
-        else:
-            raise ConfigError(f"{key}: character '{character.name}' has no skill {str(entry)!r} (skills: "
-                              f"{sorted(character.skills)}) and there is no file of that name")
-    return files
+    entries = {"name": skill.name, "clips": list(skill.clips) if skill.clips else None}
+    return [str(path) for path in skill_clip_files(entries, character.skills, character.clip_layout, character.name)]
 
 
 def skill_fall_contact_body_ids(character: Character, skill: SkillCfg | Mapping) -> tuple[int, ...]:
@@ -54,7 +39,7 @@ def skill_fall_contact_body_ids(character: Character, skill: SkillCfg | Mapping)
     return character.body_ids(list(skill.fall_contact_bodies), f"skill '{skill.name}': fall_contact_bodies")
 
 
-def build_library(character: Character, clip_files: list[str], device: str) -> MotionLibrary:
+def build_library(character: Character, clip_files: list[Path], device: str) -> MotionLibrary:
     layout = CLIP_LAYOUTS[character.clip_layout]
     clips = [load_clip(path, layout=layout) for path in clip_files]
     joint_map = {clip_joint: character.joint_names[j] for clip_joint, j in character.clip_joint_map.items()}

@@ -27,8 +27,8 @@ from typing import Any
 import torch
 
 from mimic.config import RewardCfg, RewardTermCfg, typed_section
-from mimic.envs.joint_layout import JointLayout
 from mimic.errors import ConfigError
+from mimic.motion.joint_layout import JointLayout
 from mimic.motion.rotations import heading_quat_inv, quat_diff_angle, quat_rotate
 from mimic.motion.state import CharacterState
 

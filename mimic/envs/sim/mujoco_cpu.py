@@ -30,7 +30,7 @@ from mimic.envs.sim import newton_adapter as nwa
 from mimic.envs.sim.backend import BackendState
 from mimic.envs.sim.scene import grid, local_body_of_mj_body, scene
 from mimic.motion.rotations import quat_normalize, quat_rotate, quat_to_rotvec
-from mimic.motion.skeleton import ROOT_COORDS
+from mimic.motion.joint_layout import ROOT_COORDS
 
 
 class CtrlMap:

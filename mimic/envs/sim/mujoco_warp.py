@@ -14,7 +14,7 @@ import newton
 from mimic.envs.sim import newton_adapter as nwa
 from mimic.envs.sim.backend import BackendState
 from mimic.envs.sim.scene import local_body_of_mj_body, scene
-from mimic.motion.skeleton import ROOT_COORDS
+from mimic.motion.joint_layout import ROOT_COORDS
 
 
 @wp.kernel

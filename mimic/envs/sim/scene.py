@@ -10,7 +10,8 @@ import warp as wp
 
 import newton
 from mimic.envs.sim.newton_adapter import newton_body_of_mujoco_body
-from mimic.motion.skeleton import ROOT_DOFS
+from mimic.motion.joint_layout import ROOT_DOFS
+from mimic.motion.skeleton import Skeleton
 
 
 def character_builder(mjcf_path: str, kp, kd, torque_limit, friction: float, armature=None) -> newton.ModelBuilder:
@@ -66,3 +67,25 @@ def local_body_of_mj_body(solver, bodies_per_char: int) -> tuple[np.ndarray, np.
     char = np.where(newton_body >= 0, newton_body // bodies_per_char, -1)
     local = np.where(newton_body >= 0, newton_body % bodies_per_char, -1)
     return char, local
+
+
+def check_matches_skeleton(builder: newton.ModelBuilder, skeleton: Skeleton, mjcf_path: str) -> None:
+    """Newton's reading of the MJCF must be the skeleton's (MuJoCo's): same bodies and joint layout, and the same
+    masses and COMs, since the simulated COM is computed from the skeleton's masses like the reference's."""
+    names = [label.rsplit("/", 1)[-1] for label in builder.body_label]
+    if names != list(skeleton.body_names):
+        raise ValueError(f"{mjcf_path}: Newton reads the bodies {names}, MuJoCo {list(skeleton.body_names)}")
+    sizes = (builder.joint_coord_count, builder.joint_dof_count)
+    if sizes != (skeleton.num_coords, skeleton.num_dofs):
+        raise ValueError(f"{mjcf_path}: Newton lays out {sizes} joint coordinates / DoFs, the skeleton "
+                         f"{(skeleton.num_coords, skeleton.num_dofs)}")
+    mass = torch.tensor(builder.body_mass, dtype=torch.float64)
+    com = torch.tensor(np.array(builder.body_com), dtype=torch.float64)
+    mass_off = (mass - skeleton.body_mass.double()).abs() > 1e-6 * mass.abs().clamp_min(1.0)
+    com_off = ((com - skeleton.body_com.double()).abs() > 1e-6).any(-1)
+    differ = torch.nonzero(mass_off | com_off).flatten().tolist()
+    if differ:
+        b = differ[0]
+        raise ValueError(f"{mjcf_path}: Newton and MuJoCo read body '{names[b]}' differently (mass {mass[b]:.6g} vs "
+                         f"{skeleton.body_mass[b]:.6g} kg, COM {com[b].tolist()} vs {skeleton.body_com[b].tolist()}); "
+                         f"give every body an explicit <inertial>")

@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import numpy as np
 import torch
 
 from mimic.envs.sim.backend import SimBackend
 from mimic.envs.sim.mujoco_cpu import MujocoCpuBackend
 from mimic.envs.sim.mujoco_warp import MujocoWarpBackend
 from mimic.envs.sim.native_log import init_warp
-from mimic.envs.sim.scene import character_builder
-from mimic.motion.rotations import quat_rotate
+from mimic.envs.sim.scene import character_builder, check_matches_skeleton
+from mimic.motion.skeleton import Skeleton
 from mimic.motion.state import CharacterState
 
 LAYOUTS = ("one_world", "worlds")  # the backends: MuJoCo C shards (CPU), MuJoCo-Warp worlds (GPU, or CPU)
@@ -23,11 +22,16 @@ class Simulator:
     (:class:`MujocoWarpBackend`), ``"auto"`` the first on CPU, the second on CUDA; :attr:`backend` holds it.
     Tensors returned by :meth:`get_state` and :meth:`ground_contacts` may be views of simulator memory: they
     hold until the next :meth:`step` or :meth:`reset_envs`; ``clone()`` them to keep them longer.
+
+    ``skeleton`` is the character's structure as the reference uses it: its sizes are the simulator's, and the
+    state's COM is computed from its masses and COMs, so that simulated and reference COM of one pose agree;
+    Newton's reading of the MJCF is checked against it at construction.
     """
 
-    def __init__(self, mjcf_path: str, num_envs: int, *, device: str = "cpu", sim_dt: float = 1 / 240,
-                 substeps: int = 8, kp, kd, torque_limit, layout: str = "auto", shard_size: int = 32,
-                 env_spacing: float = 3.0, contact_bodies: list[int] | None = None, friction: float = 0.9,
+    def __init__(self, mjcf_path: str, num_envs: int, *, skeleton: Skeleton, device: str = "cpu",
+                 sim_dt: float = 1 / 240, substeps: int = 8, kp, kd, torque_limit, layout: str = "auto",
+                 shard_size: int = 32, env_spacing: float = 3.0, contact_bodies: list[int] | None = None,
+                 friction: float = 0.9,
                  graph: bool = True, threads: int = 1, njmax: int = 200, nconmax: int = 100, armature=None,
                  iterations: int | None = None, ls_iterations: int | None = None):
         init_warp()
@@ -40,13 +44,12 @@ class Simulator:
             raise ValueError("layout 'one_world' runs MuJoCo C and needs device='cpu'")
         self.layout, self.num_envs, self.sim_dt, self.substeps = layout, num_envs, sim_dt, substeps
         character = character_builder(mjcf_path, kp, kd, torque_limit, friction, armature)
-        self.num_bodies = character.body_count
-        self.num_coords = character.joint_coord_count
-        self.num_dofs = character.joint_dof_count
-        self.body_names = [label.rsplit("/", 1)[-1] for label in character.body_label]
-        self.body_masses = torch.tensor(character.body_mass, dtype=torch.float32, device=self.device)
-        self.body_com = torch.tensor(np.array(character.body_com), dtype=torch.float32, device=self.device)
-        self._total_mass = self.body_masses.sum()
+        check_matches_skeleton(character, skeleton, mjcf_path)
+        self.skeleton = skeleton.to(self.device)  # masses and COMs of the simulated COM: the reference's own
+        self.num_bodies = skeleton.num_bodies
+        self.num_coords = skeleton.num_coords
+        self.num_dofs = skeleton.num_dofs
+        self.body_names = list(skeleton.body_names)
         self._contact_mask = None
         if contact_bodies is not None:
             self._contact_mask = torch.zeros(self.num_bodies, dtype=torch.bool, device=self.device)
@@ -80,15 +83,13 @@ class Simulator:
     def get_state(self) -> CharacterState:
         """The physics state with env-local positions (env origin subtracted)."""
         joint_q, joint_qd, body_pos, body_rot, body_qd = self.backend.read_state()
-        com = body_pos + quat_rotate(body_rot, self.body_com)
-        mass = self.body_masses[:, None]
         return CharacterState(
             root_pos=body_pos[:, 0], root_rot=body_rot[:, 0],
             root_lin_vel=body_qd[:, 0, :3], root_ang_vel=body_qd[:, 0, 3:],
             joint_q=joint_q, joint_qd=joint_qd,
             body_pos=body_pos, body_rot=body_rot, body_lin_vel=body_qd[..., :3], body_ang_vel=body_qd[..., 3:],
-            com_pos=(com * mass).sum(1) / self._total_mass,
-            com_vel=(body_qd[..., :3] * mass).sum(1) / self._total_mass,
+            com_pos=self.skeleton.center_of_mass(body_pos, body_rot),
+            com_vel=self.skeleton.center_of_mass_velocity(body_qd[..., :3]),
         )
 
     def reset_envs(self, env_ids: torch.Tensor, joint_q: torch.Tensor, joint_qd: torch.Tensor) -> None:
