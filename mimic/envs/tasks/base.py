@@ -30,3 +30,24 @@ class Task(Protocol):
 
     def set_resume_state(self, state: dict[str, torch.Tensor]) -> None:
         """Restore goals written by ``get_resume_state`` (a ValueError if they are for another number of envs)."""
+
+
+def copy_resume_tensors(task, keys: tuple[str, ...]) -> dict[str, torch.Tensor]:
+    """``get_resume_state`` of a task whose goals are the tensors ``keys`` of it: copies of each."""
+    return {key: getattr(task, key).clone() for key in keys}
+
+
+def restore_resume_tensors(task, state: dict[str, torch.Tensor], keys: tuple[str, ...], label: str) -> None:
+    """``set_resume_state`` of such a task: every key present with the shape the task has now (a ValueError naming
+    the key otherwise, before anything changes), then each copied onto the task's device and dtype."""
+    missing = [key for key in keys if key not in state]
+    if missing:
+        raise ValueError(f"{label} task resume state lacks {missing}")
+    for key in keys:
+        expected = tuple(getattr(task, key).shape)
+        if tuple(state[key].shape) != expected:
+            raise ValueError(f"{label} task resume state '{key}' has shape {tuple(state[key].shape)}; this task has "
+                             f"{expected} (another number of envs?)")
+    for key in keys:
+        current = getattr(task, key)
+        setattr(task, key, state[key].to(device=current.device, dtype=current.dtype).clone())
