@@ -7,6 +7,7 @@
 * :func:`run_logging` sends the ``mimic`` loggers to the terminal and to the run's ``train.log``, and what Warp and
   MuJoCo say (``mimic.native``) to ``train.log`` only.
 * :func:`remove_empty_run_dir` deletes a run directory that a failed or empty invocation left with nothing in it.
+* :func:`script_main` loads another script's ``main`` (a benchmark writes its videos with ``scripts/replay.py``).
 
 Only the standard library is imported here, so a script can install these before torch loads.
 """
@@ -179,3 +180,15 @@ def remove_empty_run_dir(run_dir: str | os.PathLike | None, empty_parents: int =
             break
         parent = parent.parent
     return not path.exists()
+
+
+def script_main(name: str):
+    """The ``main`` function of ``scripts/<name>.py`` (scripts/ is not a package)."""
+    import importlib.util
+
+    from mimic import PROJECT_ROOT
+
+    spec = importlib.util.spec_from_file_location(f"mimic_script_{name}", PROJECT_ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.main

@@ -233,6 +233,9 @@ class SkillCfg:
     name: str = MISSING  # the character's skill of this name (conf/character/<name>.yaml, skills:)
     clips: Optional[List[str]] = None  # skill names or clip files to train on instead (null: name's clip)
     fall_contact_bodies: Optional[List[str]] = None  # ET bodies of this skill ([]: none; null: the character's)
+    # how several clips reward: sampled (one clip drawn per episode) or max (r_I = max over the clips, all at the
+    # same phase; mimic.envs.multiclip); null: sampled
+    clip_reward: Optional[str] = spec(None, choices=("sampled", "max"))
 
 
 @dataclass
@@ -264,7 +267,7 @@ class RewardCfg:
 class TaskCfg:
     """A task goal on top of imitation (conf/task/<name>.yaml); ``none`` is pure imitation."""
 
-    name: str = spec(MISSING, choices=("none", "heading", "strike"))
+    name: str = spec(MISSING, choices=("none", "heading", "strike", "skill_selector"))
 
 
 @dataclass
@@ -302,8 +305,34 @@ class StrikeTaskCfg(TaskCfg):
     distance_scale: float = spec(MISSING, gt=0)  # r_G = exp(-distance_scale |p_target - p_effector|^2) until hit
 
 
+@dataclass
+class SkillSelectorTaskCfg(TaskCfg):
+    """One policy, several skills: the goal is a one-hot of the requested skill (mimic.envs.tasks.skill_selector)."""
+
+    imitation_weight: float = spec(MISSING, ge=0)  # w_I of r = (w_I r_I + w_G r_G) / (w_I + w_G)
+    task_weight: float = spec(MISSING, ge=0)  # w_G (the selector has no task reward of its own: 0)
+    # the request holds for a uniform time in [min, max] s, then switches to another skill (null: only the user
+    # switches it)
+    switch_interval_min_s: Optional[float] = spec(MISSING, gt=0)
+    switch_interval_max_s: Optional[float] = spec(MISSING, gt=0)
+    switch_phase: str = spec(MISSING, choices=("start", "match"))  # the new clip starts at phase 0, or the old one's
+
+
 # Task name -> its schema. conf/task/<name>.yaml names its schema in its defaults list (/schema/task/<name>).
-TASK_SCHEMAS: dict[str, type[TaskCfg]] = {"none": TaskCfg, "heading": HeadingTaskCfg, "strike": StrikeTaskCfg}
+TASK_SCHEMAS: dict[str, type[TaskCfg]] = {"none": TaskCfg, "heading": HeadingTaskCfg, "strike": StrikeTaskCfg,
+                                          "skill_selector": SkillSelectorTaskCfg}
+
+
+@dataclass
+class CompositeCfg:
+    """Independently trained single-skill experts combined at run time by their values (conf/composite/<name>.yaml;
+    mimic.algos.composite): p_i(s) = exp(V_i(s) / T) / sum_j exp(V_j(s) / T)."""
+
+    experts: List[str] = MISSING  # run directories (their newest valid checkpoint) or checkpoint files
+    root: Optional[str] = None  # directory the relative expert paths are under (null: the current directory)
+    temperature: float = spec(MISSING, gt=0)  # T
+    # argmax: the expert of the largest p_i acts; sample: one drawn from p each step; mix: sum_i p_i a_i
+    selection: str = spec(MISSING, choices=("argmax", "sample", "mix"))
 
 
 @dataclass

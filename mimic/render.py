@@ -22,12 +22,14 @@ import math
 import os
 import subprocess
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from mimic.captions import caption_frame
 from mimic.motion.skeleton import BALL, FREE, HINGE, Skeleton
 
 BACKENDS = ("mujoco", "matplotlib")
@@ -549,12 +551,14 @@ def render_video(
     height: int = 480,
     gif: bool = False,
     ghost_offset: tuple[float, float, float] = GHOST_OFFSET,
+    captions: Sequence[str] | None = None,
 ) -> RenderResult:
     """Render joint coordinates [T, num_coords] (one row per video frame) to an H.264 MP4 at ``out_path``, and,
     with ``gif``, the same frames to ``out_path`` with suffix ``.gif``. Prints ``render backend: <name>``.
 
     ``backend``: ``"mujoco"``, ``"matplotlib"`` or ``"auto"`` (mujoco if it can start OpenGL, else matplotlib).
-    ``ghost_joint_q`` (same shape) is drawn translucent, shifted by ``ghost_offset`` metres.
+    ``ghost_joint_q`` (same shape) is drawn translucent, shifted by ``ghost_offset`` metres. ``captions`` (one
+    per frame) are written in the top-left corner.
     """
     import imageio_ffmpeg
 
@@ -567,6 +571,9 @@ def render_video(
         raise ValueError(f"out_path must end in .mp4 (ffmpeg picks the container from it), got {out_path}")
     out_path.parent.mkdir(parents=True, exist_ok=True)
     replay = _Replay(mjcf_path, frames_joint_q, ghost_joint_q, backend, width, height, ghost_offset)
+    if captions is not None and len(captions) != len(replay):
+        replay.close()
+        raise ValueError(f"{len(captions)} captions for {len(replay)} frames")
     print(f"render backend: {replay.backend}")
     # macro_block_size=1: keep the exact size (imageio-ffmpeg would otherwise rescale to multiples of 16).
     writer = imageio_ffmpeg.write_frames(
@@ -576,7 +583,8 @@ def render_video(
     try:
         writer.send(None)
         for t in range(len(replay)):
-            writer.send(np.ascontiguousarray(replay.frame(t)))
+            frame = replay.frame(t)
+            writer.send(np.ascontiguousarray(frame if captions is None else caption_frame(frame, captions[t])))
     finally:
         writer.close()
         replay.close()

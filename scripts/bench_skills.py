@@ -39,6 +39,7 @@ sys.path.insert(0, str(ROOT))
 
 from mimic.algos.checkpoint import CheckpointError, list_checkpoints  # noqa: E402
 from mimic.algos.logger import METRICS_FILE, read_metrics  # noqa: E402
+from mimic.cli import script_main  # noqa: E402
 
 PAPER_TABLE = ROOT / "benchmarks" / "paper_table2.yaml"
 
@@ -190,16 +191,6 @@ def first_reaching(rows: list[dict], target: float) -> float | None:
     return None
 
 
-def _replay_main():
-    """scripts/replay.py's main (scripts/ is not a package)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("mimic_replay", ROOT / "scripts" / "replay.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.main
-
-
 def cmd_report(args) -> int:
     root = Path(args.root)
     runs = find_runs(root)
@@ -226,7 +217,7 @@ def cmd_report(args) -> int:
         video = ""
         if args.videos:
             out = Path(args.videos) / f"skill_{run_dir.name}.mp4"
-            _replay_main()([f"run={run_dir}", f"out={out}", f"device={args.device}"])
+            script_main("replay")([f"run={run_dir}", f"out={out}", f"device={args.device}"])
             video = f"`{out}`"
         wall = rows[-1]["wall_s"] if rows else math.nan
         best_cell = f"{best['eval_nr']:.3f} ({best['samples'] / 1e6:.1f}M)" if best else "-"

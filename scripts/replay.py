@@ -2,8 +2,14 @@
 simulated character with the reference motion beside it as a ghost.
 
     python scripts/replay.py run=outputs/2026-12-13/12-00-00 [checkpoint=FILE] [out=replay.mp4] [seconds=10]
-                             [backend=auto|mujoco|matplotlib] [gif=true] [device=cpu] [--debug]
+                             [backend=auto|mujoco|matplotlib] [gif=true] [device=cpu] [switch_every=S] [--debug]
+    python scripts/replay.py composite=walk_getup [root=DIR] [push=SPEED] [push_at=S] [temperature=T]
+                             [selection=argmax|sample|mix] [out=composite.mp4] [seconds=10] [backend=...] [gif=true]
 
+A skill-selector run writes the requested skill on screen (``switch_every``: switch it every S seconds instead of
+at the run's random times); a multi-clip run (``skill.clip_reward=max``) the clip that wins each step. A composite
+(``conf/composite/<name>.yaml`` or a yaml file; ``root`` overrides where its experts are) writes the acting expert
+and, with ``push``, shoves the character at ``push`` m/s in a random ground direction ``push_at`` seconds in (2).
 A missing or damaged run or checkpoint is one line on stderr and exit status 1 (``--debug``: the traceback).
 """
 
@@ -17,42 +23,83 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from mimic.cli import one_line_errors, take_debug_flag  # noqa: E402
 
 USAGE = __doc__.split("\n\n")[1]
+RUN_KEYS = {"run", "checkpoint", "out", "seconds", "backend", "gif", "device", "switch_every"}
+COMPOSITE_KEYS = {"composite", "root", "push", "push_at", "temperature", "selection", "out", "seconds", "backend",
+                  "gif", "device"}
 
 
 def parse(argv: list[str]) -> dict[str, str]:
     args = {}
     for item in argv:
         key, sep, value = item.partition("=")
-        if not sep or key not in {"run", "checkpoint", "out", "seconds", "backend", "gif", "device"}:
+        if not sep or key not in RUN_KEYS | COMPOSITE_KEYS:
             raise SystemExit(f"unknown argument {item!r}\nusage:\n{USAGE}")
         args[key] = value
-    if "run" not in args and "checkpoint" not in args:
-        raise SystemExit(f"replay needs run=<dir> or checkpoint=<file>\nusage:\n{USAGE}")
+    if "composite" in args:
+        extra = sorted(set(args) - COMPOSITE_KEYS)
+        if extra:
+            raise SystemExit(f"{', '.join(extra)}: not for a composite\nusage:\n{USAGE}")
+    elif "run" not in args and "checkpoint" not in args:
+        raise SystemExit(f"replay needs run=<dir>, checkpoint=<file> or composite=<name>\nusage:\n{USAGE}")
+    elif set(args) - RUN_KEYS:
+        raise SystemExit(f"{', '.join(sorted(set(args) - RUN_KEYS))}: only for a composite\nusage:\n{USAGE}")
     return args
 
 
-def main(argv: list[str] | None = None) -> dict:
-    args = parse(sys.argv[1:] if argv is None else argv)
+def _step_caption(env) -> str | None:
+    """What to write on the frame after a step of env 0, or None: a selector's requested skill, a multi-clip
+    reward's winning clip."""
+    if env.clip_selector is not None:
+        return f"requested: {env.clip_selector.skill_names[int(env.clip_selector.requested[0])]}"
+    if env.multi_clip is not None and int(env.multi_clip.winner[0]) >= 0:
+        name = env.multi_clip.metric_names[int(env.multi_clip.winner[0])].removeprefix("clip_share_")
+        return f"best clip: {name}"
+    return None
+
+
+def _render(env, sim_q, out, args, ghost_q=None, captions=None):
+    import torch
+
+    from mimic.render import render_video
+
+    if captions is not None and all(c is None for c in captions):
+        captions = None
+    if captions is not None:
+        captions = [c or "" for c in captions]
+    result = render_video(env.character.mjcf_path, torch.stack(sim_q).cpu(), out,
+                          fps=int(round(env.settings.policy_hz)),
+                          ghost_joint_q=None if ghost_q is None else torch.stack(ghost_q).cpu(),
+                          backend=args.get("backend", "auto"), gif=args.get("gif", "false").lower() == "true",
+                          captions=captions)
+    print(f"wrote {result.path} ({result.frames} frames, backend {result.backend})")
+    return result
+
+
+def main_run(args: dict[str, str]) -> dict:
     import torch
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
     from mimic.algos.policy_io import load_policy, saved_config
     from mimic.envs.factory import make_env
-    from mimic.render import render_video
 
     source = args.get("checkpoint") or args["run"]
     cfg = saved_config(source)
     cfg.env.device = args.get("device", "cpu")
     if "seconds" in args:
         cfg.env.eval_horizon_s = float(args["seconds"])
+    if "switch_every" in args:
+        if cfg.task.name != "skill_selector":
+            raise SystemExit(f"switch_every is for a skill-selector run; this one has task={cfg.task.name}")
+        cfg.task.switch_interval_min_s = cfg.task.switch_interval_max_s = float(args["switch_every"])
     env = make_env(cfg, num_envs=1, eval_mode=True, seed=int(cfg.seed))
     policy = load_policy(source, env)
     horizon = env.eval_horizon_steps
-    sim_q, ref_q, total, steps = [], [], 0.0, 0
+    sim_q, ref_q, captions, total, steps = [], [], [], 0.0, 0
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         td = env.reset()
         sim_q.append(env.sim.get_state().joint_q[0].clone())
         ref_q.append(env.reference_state().joint_q[0].clone())
+        captions.append(_step_caption(env))
         for _ in range(horizon):
             td = env.step(policy.actor(td))
             nxt = td["next"]
@@ -60,6 +107,7 @@ def main(argv: list[str] | None = None) -> dict:
             steps += 1
             sim_q.append(env.sim.get_state().joint_q[0].clone())
             ref_q.append(env.reference_state().joint_q[0].clone())
+            captions.append(_step_caption(env))
             if bool(nxt["done"]):
                 break
             td = nxt.clone()
@@ -70,12 +118,46 @@ def main(argv: list[str] | None = None) -> dict:
           f"{' | fell' if fell else ''}")
     run_dir = Path(args.get("run") or Path(source).parent.parent)
     out = Path(args.get("out") or run_dir / "replay.mp4")
-    result = render_video(env.character.mjcf_path, torch.stack(sim_q).cpu(), out,
-                          fps=int(round(env.settings.policy_hz)), ghost_joint_q=torch.stack(ref_q).cpu(),
-                          backend=args.get("backend", "auto"), gif=args.get("gif", "false").lower() == "true")
-    print(f"wrote {result.path} ({result.frames} frames, backend {result.backend})")
+    result = _render(env, sim_q, out, args, ghost_q=ref_q, captions=captions)
     env.close()
     return {"nr": nr, "episode_length": steps, "frames": result.frames, "path": result.path}
+
+
+def main_composite(args: dict[str, str]) -> dict:
+    import torch
+
+    from mimic.algos.composite import load_composite_config
+    from mimic.algos.recovery import acting_shares
+    from mimic.composite_runner import build_composite, play_composite
+    from mimic.envs.push import horizontal_pushes
+
+    overrides = [f"{key}={args[key]}" for key in ("root", "temperature", "selection") if key in args]
+    cfg = load_composite_config(args["composite"], overrides)
+    env, composite = build_composite(cfg, num_envs=1, device=args.get("device", "cpu"))
+    steps = int(round(float(args.get("seconds", 10.0)) * env.settings.policy_hz))
+    push_step = pushes = None
+    if "push" in args:
+        push_step = int(round(float(args.get("push_at", 2.0)) * env.settings.policy_hz))
+        pushes = horizontal_pushes(1, float(args["push"]), torch.Generator().manual_seed(0)).to(env.device)
+    rollout = play_composite(env, composite, steps, push_step=push_step, pushes=pushes, record_env=0)
+    names = composite.names
+    acting = rollout.acting[:, 0].tolist()
+    captions = [f"acting: {names[acting[0]]}"] + [
+        f"acting: {names[a]}" + (" | pushed" if push_step is not None and push_step <= t < push_step + 15 else "")
+        for t, a in enumerate(acting)]
+    shares = acting_shares(rollout.acting, names)
+    print(f"composite {args['composite']}: experts {names}, T={cfg.temperature}, selection {cfg.selection}")
+    print("acting share: " + ", ".join(f"{name} {share:.2f}" for name, share in shares.items())
+          + f" | final root height {float(rollout.root_height[-1, 0]):.2f} m")
+    out = Path(args.get("out") or f"composite_{Path(args['composite']).stem}.mp4")
+    result = _render(env, list(rollout.joint_q), out, args, captions=captions)
+    env.close()
+    return {"acting_share": shares, "frames": result.frames, "path": result.path}
+
+
+def main(argv: list[str] | None = None) -> dict:
+    args = parse(sys.argv[1:] if argv is None else argv)
+    return main_composite(args) if "composite" in args else main_run(args)
 
 
 if __name__ == "__main__":

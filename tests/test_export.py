@@ -3,7 +3,6 @@ PyTorch policy's actions on observations recorded from the env, normaliser clipp
 beside the model covers the observation and the action and labels them right; a bfloat16 run exports a float32
 model; user errors are one line."""
 
-import functools
 import importlib.util
 import json
 import subprocess
@@ -20,9 +19,8 @@ from mimic import PROJECT_ROOT
 from mimic.algos.checkpoint import CheckpointError, load_latest, save_checkpoint
 from mimic.algos.networks import actor_normalizer
 from mimic.algos.policy_io import load_policy, saved_config
-from mimic.algos.trainer import Trainer
-from mimic.config import compose_config
 from mimic.envs.factory import make_env
+from tests.tiny_run import write_run
 
 SCRIPT = PROJECT_ROOT / "scripts" / "export.py"
 # One real iteration of the default humanoid walk: the warm-up and the update give the normaliser the env's
@@ -43,14 +41,7 @@ def export_script():
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     """A run directory as scripts/train.py writes it (Trainer on make_env of the composed config)."""
-    run_dir = tmp_path_factory.mktemp("export") / "run"
-    cfg = compose_config(*RUN, f"run_dir={run_dir}")
-    trainer = Trainer(cfg, functools.partial(make_env, cfg), run_dir=run_dir, progress=False)
-    try:
-        trainer.run()
-    finally:
-        trainer.close()
-    return run_dir
+    return write_run(tmp_path_factory.mktemp("export") / "run", *RUN, train=True)
 
 
 @pytest.fixture(scope="module")

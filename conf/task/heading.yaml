@@ -8,7 +8,7 @@ defaults:
 # paper's exp(-reward_scale * max(0, v* - v_xy . d*)^2) is reward_form: paper, why: benchmarks/CPU.md).
 # The skill picks the clips, e.g. the walker's straight and turning gaits:
 #   python scripts/train.py task=heading skill=walk
-#   python scripts/train.py task=heading 'skill.clips=[walk_forward,turn_left0,turn_left1,turn_right0,turn_right1]'
+#   python scripts/train.py task=heading skill=walk_turns   (rewarded by the best of them: conf/skill/walk_turns.yaml)
 # A departure from the paper: the end-effector and COM terms compare positions in each character's heading frame
 # (`reward:` below), so that walking the clip along d* is not penalised for leaving the clip's own path (why, with
 # its measurements: benchmarks/CPU.md, "Config choices and their measurements"). The paper's frames are one override

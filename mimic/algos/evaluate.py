@@ -8,6 +8,7 @@ ignored (the env auto-resets and keeps stepping until all are done or the horizo
 from __future__ import annotations
 
 import torch
+from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
@@ -15,10 +16,10 @@ from mimic.algos.step_info import step_info
 
 
 @torch.no_grad()
-def _play_first_episodes(policy, env: EnvBase, horizon: int, exploration: ExplorationType):
+def _play_first_episodes(policy, env: EnvBase, horizon: int, exploration: ExplorationType, start=None):
     """Step every env until its first ``done`` (or ``horizon`` steps); per env: return, length, terminated and,
     per info key, (sum, count) of its finite values in that first episode, or for the env's
-    ``final_metric_names`` (the value at the episode's last step, 1)."""
+    ``final_metric_names`` (the value at the episode's last step, 1). ``start``: what ``env.reset`` gets."""
     final_keys = set(getattr(env, "final_metric_names", ()))
     n = int(env.batch_size.numel())
     device = env.device
@@ -29,7 +30,7 @@ def _play_first_episodes(policy, env: EnvBase, horizon: int, exploration: Explor
     info_sums: dict[str, torch.Tensor] = {}
     info_counts: dict[str, torch.Tensor] = {}  # steps with a finite value (a task marks unsettled steps NaN)
     with set_exploration_type(exploration):
-        td = env.reset()
+        td = env.reset(start)
         for _ in range(horizon):
             td = policy(td)
             td, next_td = env.step_and_maybe_reset(td)
@@ -55,8 +56,10 @@ def _play_first_episodes(policy, env: EnvBase, horizon: int, exploration: Explor
     return total, length, terminated, {key: (info_sums[key], info_counts[key]) for key in info_sums}
 
 
-def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: float | None = None) -> dict:
-    """Run one deterministic episode per env (Gaussian mean actions) and average over envs.
+def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: float | None = None,
+             start: TensorDictBase | None = None) -> dict:
+    """Run one deterministic episode per env (Gaussian mean actions) and average over envs; ``start`` is what the
+    env's reset gets (MimicEnv: ``clip_id`` [N], the clip each env plays).
 
     Returns ``nr`` (mean normalised return), ``episode_length`` (mean steps until the first done, ``horizon`` if
     none), ``return`` (mean undiscounted return), ``terminated_fraction`` (episodes that ended terminated), and
@@ -66,7 +69,8 @@ def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: 
     """
     horizon = int(env.eval_horizon_steps if horizon is None else horizon)
     max_step_reward = float(env.max_step_reward if max_step_reward is None else max_step_reward)
-    total, length, terminated, info_sums = _play_first_episodes(policy, env, horizon, ExplorationType.DETERMINISTIC)
+    total, length, terminated, info_sums = _play_first_episodes(policy, env, horizon, ExplorationType.DETERMINISTIC,
+                                                                start)
     metrics = {
         "nr": float((total / (horizon * max_step_reward)).mean()),
         "return": float(total.mean()),

@@ -22,16 +22,20 @@ class LoadedPolicy:
     samples: int
 
 
+def load_run_state(run_or_checkpoint: str | Path) -> tuple[Path, dict]:
+    """(checkpoint path, its contents on the CPU) of a run directory (its newest valid checkpoint) or a file."""
+    target = Path(run_or_checkpoint)
+    if target.is_dir():
+        return load_latest(target, map_location="cpu")
+    if target.is_file():
+        return target, load_checkpoint(target, map_location="cpu")
+    raise FileNotFoundError(f"no run directory or checkpoint at {target}")
+
+
 def load_policy(run_or_checkpoint: str | Path, env, device=None) -> LoadedPolicy:
     """The actor of ``run_or_checkpoint`` (a run directory: its newest valid checkpoint; or a file), built for
     ``env``'s observation and action sizes and loaded with the saved weights and normalizer statistics."""
-    target = Path(run_or_checkpoint)
-    if target.is_dir():
-        path, state = load_latest(target, map_location="cpu")
-    elif target.is_file():
-        path, state = target, load_checkpoint(target, map_location="cpu")
-    else:
-        raise FileNotFoundError(f"no run directory or checkpoint at {target}")
+    path, state = load_run_state(run_or_checkpoint)
     cfg = run_config(state["config"])
     obs_dim = env.observation_spec["observation"].shape[-1]
     action_dim = env.action_spec.shape[-1]
@@ -44,8 +48,4 @@ def load_policy(run_or_checkpoint: str | Path, env, device=None) -> LoadedPolicy
 
 def saved_config(run_or_checkpoint: str | Path) -> DictConfig:
     """Just the resolved config of a run, typed (to build its env before the policy)."""
-    target = Path(run_or_checkpoint)
-    if not target.exists():
-        raise FileNotFoundError(f"no run directory or checkpoint at {target}")
-    state = load_latest(target, map_location="cpu")[1] if target.is_dir() else load_checkpoint(target, "cpu")
-    return run_config(state["config"])
+    return run_config(load_run_state(run_or_checkpoint)[1]["config"])

@@ -12,6 +12,8 @@ from mimic.config import EnvCfg, RewardCfg, SkillCfg, TaskCfg, typed_section
 from mimic.envs.character import Character, load_character
 from mimic.envs.mimic_env import MimicEnv
 from mimic.envs.tasks import make_task
+from mimic.envs.tasks.base import ClipSelector
+from mimic.envs.tasks.skill_selector import require_root_relative_reward
 from mimic.errors import ConfigError
 from mimic.motion.clip import CLIP_LAYOUTS, load_clip
 from mimic.motion.library import MotionLibrary
@@ -77,6 +79,13 @@ def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: 
     task_cfg = typed_section(cfg["task"], TaskCfg, "task")
     task = make_task(task_cfg, character, env_cfg, library)
     weights = (task_cfg.imitation_weight, task_cfg.task_weight) if task is not None else None
-    return MimicEnv(character, library, typed_section(cfg["reward"], RewardCfg, "reward"), env_cfg,
+    reward_cfg = typed_section(cfg["reward"], RewardCfg, "reward")
+    clip_reward = skill.clip_reward or "sampled"
+    if isinstance(task, ClipSelector):
+        if clip_reward != "sampled":
+            raise ConfigError(f"skill.clip_reward={clip_reward} rewards the best clip, task={task_cfg.name} the "
+                              "requested one: set skill.clip_reward=null")
+        require_root_relative_reward(reward_cfg, task_cfg.name)
+    return MimicEnv(character, library, reward_cfg, env_cfg,
                     seed=int(seed if seed is not None else cfg["seed"]), task=task, task_weights=weights,
-                    fall_contact_body_ids=skill_fall_contact_body_ids(character, skill))
+                    fall_contact_body_ids=skill_fall_contact_body_ids(character, skill), clip_reward=clip_reward)

@@ -7,6 +7,11 @@ reference pose and velocities (Reference State Initialization, ``rsi``) or at th
 character's, none meaning no contact termination), at the time limit or at the end of a
 non-looping clip (-> ``truncated``), or when the physics of that env blows up (-> ``terminated`` with
 ``sim_failure`` set; the env is reset on its own and counted in ``sim_failures``).
+
+A skill of several clips rewards one clip drawn per episode, or, with ``clip_reward="max"``, the best of them at
+the episode clip's phase (``mimic.envs.multiclip``). Under a task that selects clips (``tasks.base.ClipSelector``,
+the skill selector) each env's clip follows the task's request, and a non-looping clip that ends restarts instead of
+ending the episode.
 """
 
 from __future__ import annotations
@@ -23,10 +28,11 @@ from mimic.config import EnvCfg, RewardCfg
 from mimic.envs.actions import ActionMap
 from mimic.envs.character import Character
 from mimic.envs.joint_layout import JointLayout
+from mimic.envs.multiclip import MultiClipReward
 from mimic.envs.observations import mimic_observation, mimic_observation_dim
 from mimic.envs.rewards import ImitationReward, task_mix
 from mimic.envs.sim import Simulator
-from mimic.envs.tasks.base import Task
+from mimic.envs.tasks.base import ClipSelector, Task
 from mimic.motion.library import MotionLibrary
 from mimic.motion.state import CharacterState
 
@@ -47,12 +53,16 @@ class MimicEnv(EnvBase):
         task: Task | None = None,
         task_weights: tuple[float, float] | None = None,
         fall_contact_body_ids: tuple[int, ...] | None = None,
+        clip_reward: str = "sampled",
     ):
         """``task_weights``: (w_I, w_G) of the task's reward mix, given with a ``task``.
         ``fall_contact_body_ids``: bodies whose ground contact ends an episode under ET (a skill's own list,
-        see ``factory.skill_fall_contact_body_ids``); None = the character's ``fall_contact_body_ids``, () = none."""
+        see ``factory.skill_fall_contact_body_ids``); None = the character's ``fall_contact_body_ids``, () = none.
+        ``clip_reward``: ``sampled`` (the episode's clip) or ``max`` (the best of the library's clips)."""
         if task is not None and task_weights is None:
             raise ValueError("a task needs its task_weights (w_I, w_G)")
+        if clip_reward not in ("sampled", "max"):
+            raise ValueError(f"clip_reward must be 'sampled' or 'max', got {clip_reward!r}")
         device = torch.device(settings.device)
         n = settings.num_envs
         super().__init__(device=device, batch_size=torch.Size([n]))
@@ -75,6 +85,10 @@ class MimicEnv(EnvBase):
         self.imitation_reward = ImitationReward.from_config(
             reward_cfg, self.layout, torch.tensor(character.end_effector_ids), device=device
         )
+        self.multi_clip = MultiClipReward(library, self.imitation_reward, n) if clip_reward == "max" else None
+        self.clip_selector = task if isinstance(task, ClipSelector) else None
+        if self.multi_clip is not None and self.clip_selector is not None:
+            raise ValueError("clip_reward='max' rewards the best clip, a clip selector the requested one: pick one")
         self.policy_dt = 1.0 / settings.policy_hz
         self.max_steps = int(round(settings.time_limit_s * settings.policy_hz))
         self.max_step_reward = 1.0  # imitation and task weights are normalized so a perfect step scores 1
@@ -97,6 +111,8 @@ class MimicEnv(EnvBase):
             obs_dim += self.action_map.action_dim
         # Per-step task metrics (e.g. heading error) travel as info keys so evaluation can average them.
         self.metric_names = tuple(getattr(task, "metric_names", ())) if task is not None else ()
+        if self.multi_clip is not None:  # which clip won each step
+            self.metric_names += self.multi_clip.metric_names
         # ... of which these are read at each episode's end instead of averaged over its steps (e.g. a hit flag).
         self.final_metric_names = tuple(getattr(task, "final_metric_names", ())) if task is not None else ()
         # Every step's reward terms travel under "reward_terms": each imitation term's reward before weighting,
@@ -135,7 +151,7 @@ class MimicEnv(EnvBase):
     def eval_horizon_steps(self) -> int:
         """Steps of a full evaluation episode from the clip start: the clip for non-looping clips,
         ``eval_horizon_s`` for looping ones (never past the time limit)."""
-        loop = bool(self.library.loop.all())
+        loop = bool(self.library.loop.all()) or self.clip_selector is not None  # a selector restarts ended clips
         horizon_s = self.settings.eval_horizon_s if loop else float(self.library.durations.max())
         return min(self.max_steps, int(math.floor(horizon_s * self.settings.policy_hz + 1e-9)))
 
@@ -203,7 +219,9 @@ class MimicEnv(EnvBase):
         else:
             mask = torch.ones(n, dtype=torch.bool, device=self.device)
         env_ids = mask.nonzero().squeeze(-1)
-        self._reset_envs(env_ids)
+        # "clip_id" [N] in the reset's input picks each env's clip (e.g. one skill per evaluation); else RSI draws.
+        clips = tensordict.get("clip_id", None) if tensordict is not None else None
+        self._reset_envs(env_ids, None if clips is None else clips.reshape(n).to(self.device, torch.long)[env_ids])
         state = self.sim.get_state()
         false = torch.zeros(n, 1, dtype=torch.bool, device=self.device)
         partial = self._last_obs is not None and env_ids.numel() < n
@@ -220,12 +238,13 @@ class MimicEnv(EnvBase):
             device=self.device,
         )
 
-    def _reset_envs(self, env_ids: torch.Tensor) -> None:
+    def _reset_envs(self, env_ids: torch.Tensor, clips: torch.Tensor | None = None) -> None:
         k = env_ids.numel()
         if k == 0:
             return
         lib = self.library
-        clips = torch.randint(0, lib.num_clips, (k,), generator=self.rng, device=self.device)
+        if clips is None:
+            clips = torch.randint(0, lib.num_clips, (k,), generator=self.rng, device=self.device)
         if self.settings.rsi:
             u = torch.rand(k, generator=self.rng, device=self.device, dtype=torch.float64)
             start = u * lib.durations[clips]
@@ -239,6 +258,10 @@ class MimicEnv(EnvBase):
         self.sim.reset_envs(env_ids, ref.joint_q, ref.joint_qd)
         if self.task is not None:
             self.task.reset(env_ids, ref, self.rng)
+        if self.clip_selector is not None:
+            self.clip_selector.request(env_ids, clips)
+        if self.multi_clip is not None:
+            self.multi_clip.reset(env_ids)
         if self._ref_ahead is not None:
             self._ref_ahead.assign_rows(env_ids, lib.sample(clips, start + self.policy_dt))
 
@@ -256,7 +279,10 @@ class MimicEnv(EnvBase):
         state = self.sim.get_state()
 
         failed = ~state.is_finite() | (state.body_lin_vel.norm(dim=-1).amax(-1) > self.settings.max_body_speed)
-        reward, terms = self.imitation_reward(state, ref)
+        if self.multi_clip is not None:
+            reward, terms = self.multi_clip(state, self.clip_ids, self.motion_time)
+        else:
+            reward, terms = self.imitation_reward(state, ref)
         terms["imitation"] = reward
         if self.task is not None:
             terms["task"] = self.task.reward(state)
@@ -265,13 +291,16 @@ class MimicEnv(EnvBase):
             fell = self.sim.ground_contacts().any(-1)
         else:
             fell = torch.zeros_like(failed)  # ET off, or a skill without contact termination (e.g. the getups)
-        clip_over = ~self.library.loop[self.clip_ids] & (self.motion_time >= self.library.durations[self.clip_ids] - 1e-9)
-        truncated = (self.step_count >= self.max_steps) | clip_over
+        truncated = self.step_count >= self.max_steps
+        if self.clip_selector is None:  # a selector restarts an ended clip (_follow_requests)
+            truncated = truncated | self._clip_over()
         terminated = fell | failed
         truncated = truncated & ~terminated
         if self.task is not None:
             # Before observing: the policy must see the goal that its next reward is computed against.
             self.task.step(state, self.rng)
+        if self.clip_selector is not None:
+            self._follow_requests()
         metrics = self._metrics(state)
         obs = self._observe(state)
         if bool(failed.any()):
@@ -302,10 +331,31 @@ class MimicEnv(EnvBase):
         return TensorDict({name: terms[name].unsqueeze(-1) for name in self.reward_term_names},
                           batch_size=self.batch_size, device=self.device)
 
+    def _clip_over(self) -> torch.Tensor:
+        """[N] bool: the env's clip does not loop and its time has reached the clip's end."""
+        lib = self.library
+        return ~lib.loop[self.clip_ids] & (self.motion_time >= lib.durations[self.clip_ids] - 1e-9)
+
+    def _follow_requests(self) -> None:
+        """Envs whose requested clip is not theirs, or whose non-looping clip has ended, start the requested clip:
+        at the time the selector's ``switch_times`` gives, and at phase 0 after an ended clip (batched over all
+        envs, kept where a switch is due, so the host never waits to learn how many switched)."""
+        lib, requested = self.library, self.clip_selector.requested
+        ended = self._clip_over()
+        switch = ended | (requested != self.clip_ids)
+        new_time = self.clip_selector.switch_times(lib.phase(self.clip_ids, self.motion_time), lib.durations[requested])
+        new_time = torch.where(ended, torch.zeros_like(new_time), new_time)
+        elapsed = self.step_count.double() * self.policy_dt
+        self.start_time.copy_(torch.where(switch, new_time - elapsed, self.start_time))
+        self.clip_ids.copy_(torch.where(switch, requested, self.clip_ids))
+
     def _metrics(self, state: CharacterState) -> dict[str, torch.Tensor]:
         if not self.metric_names:
             return {}
-        return {k: v.unsqueeze(-1) for k, v in self.task.metrics(state).items()}
+        values = dict(self.task.metrics(state)) if self.task is not None else {}
+        if self.multi_clip is not None:
+            values.update(self.multi_clip.metrics())
+        return {k: values[k].unsqueeze(-1) for k in self.metric_names}
 
     def _observe(self, state: CharacterState, env_ids: torch.Tensor | None = None) -> torch.Tensor:
         """The observation of every env, or with ``env_ids`` that of those envs written into the last one."""

@@ -8,10 +8,12 @@ from collections.abc import Callable
 from mimic.config import EnvCfg, TaskCfg
 from mimic.envs.tasks.base import Task
 from mimic.envs.tasks.heading import HeadingTask
+from mimic.envs.tasks.skill_selector import SkillSelectorTask
 from mimic.envs.tasks.strike import StrikeTask
 
 # name -> constructor(task config, character, env config, motion library)
-TASKS: dict[str, Callable[..., Task]] = {"heading": HeadingTask.from_config, "strike": StrikeTask.from_config}
+TASKS: dict[str, Callable[..., Task]] = {"heading": HeadingTask.from_config, "strike": StrikeTask.from_config,
+                                         "skill_selector": SkillSelectorTask.from_config}
 
 
 def make_task(cfg: TaskCfg, character, env_cfg: EnvCfg, library=None) -> Task | None:

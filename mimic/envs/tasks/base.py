@@ -3,7 +3,7 @@ with the imitation reward as w_I r_I + w_G r_G, and its own per-env reset and pe
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import torch
 
@@ -30,3 +30,38 @@ class Task(Protocol):
 
     def set_resume_state(self, state: dict[str, torch.Tensor]) -> None:
         """Restore goals written by ``get_resume_state`` (a ValueError if they are for another number of envs)."""
+
+
+@runtime_checkable
+class ClipSelector(Protocol):
+    """A task that decides which clip each env imitates (the skill selector): the env's clip follows
+    ``requested``, started at the time ``switch_times`` gives."""
+
+    requested: torch.Tensor  # [N] long: the clip each env is asked to perform
+
+    def request(self, env_ids: torch.Tensor, skills: torch.Tensor | int) -> None:
+        """Ask envs ``env_ids`` for clip(s) ``skills``; the env follows at the end of its next step."""
+
+    def switch_times(self, old_phase: torch.Tensor, new_durations: torch.Tensor) -> torch.Tensor:
+        """[N] float64 time in the new clip at which a switch from a clip at ``old_phase`` starts it."""
+
+
+def saved_tensors(task, keys: tuple[str, ...]) -> dict[str, torch.Tensor]:
+    """Copies of the task's tensor attributes ``keys`` (a ``get_resume_state``)."""
+    return {key: getattr(task, key).clone() for key in keys}
+
+
+def restore_tensors(task, keys: tuple[str, ...], state: dict[str, torch.Tensor], what: str) -> None:
+    """Set the task's tensor attributes ``keys`` from ``state`` (a ``set_resume_state``), on its device and in its
+    dtypes; a ValueError naming ``what`` before anything changes if one is missing or has another shape."""
+    missing = [key for key in keys if key not in state]
+    if missing:
+        raise ValueError(f"{what} resume state lacks {missing}")
+    for key in keys:
+        expected = tuple(getattr(task, key).shape)
+        if tuple(state[key].shape) != expected:
+            raise ValueError(f"{what} resume state '{key}' has shape {tuple(state[key].shape)}; this task has "
+                             f"{expected}")
+    for key in keys:
+        current = getattr(task, key)
+        setattr(task, key, state[key].to(device=current.device, dtype=current.dtype).clone())

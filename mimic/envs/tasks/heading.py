@@ -28,6 +28,7 @@ import math
 import torch
 
 from mimic.config import EnvCfg, HeadingTaskCfg
+from mimic.envs.tasks.base import restore_tensors, saved_tensors
 from mimic.motion.rotations import heading_angle
 from mimic.motion.state import CharacterState
 
@@ -190,18 +191,10 @@ class HeadingTask:
     _RESUME_KEYS = ("target_angle", "target_speed", "steps_to_change")
 
     def get_resume_state(self) -> dict[str, torch.Tensor]:
-        return {key: getattr(self, key).clone() for key in self._RESUME_KEYS}
+        return saved_tensors(self, self._RESUME_KEYS)
 
     def set_resume_state(self, state: dict[str, torch.Tensor]) -> None:
-        missing = [key for key in self._RESUME_KEYS if key not in state]
-        if missing:
-            raise ValueError(f"heading task resume state lacks {missing}")
-        for key in self._RESUME_KEYS:
-            if state[key].shape != (self.num_envs,):
-                raise ValueError(f"heading task resume state '{key}' has shape {tuple(state[key].shape)}; this task "
-                                 f"has {self.num_envs} envs")
-        for key in self._RESUME_KEYS:
-            setattr(self, key, state[key].to(device=self.device, dtype=getattr(self, key).dtype).clone())
+        restore_tensors(self, self._RESUME_KEYS, state, "heading task")
         # The metrics' window restarts: it would hold positions the checkpoint did not keep.
         self.steps_since_change = torch.zeros_like(self.steps_since_change)
 

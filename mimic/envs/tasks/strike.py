@@ -17,6 +17,7 @@ from __future__ import annotations
 import torch
 
 from mimic.config import EnvCfg, StrikeTaskCfg
+from mimic.envs.tasks.base import restore_tensors, saved_tensors
 from mimic.motion.rotations import heading_quat_inv, quat_rotate
 from mimic.motion.state import CharacterState
 
@@ -120,19 +121,10 @@ class StrikeTask:
     _RESUME_KEYS = ("target_pos", "hit", "closest")
 
     def get_resume_state(self) -> dict[str, torch.Tensor]:
-        return {key: getattr(self, key).clone() for key in self._RESUME_KEYS}
+        return saved_tensors(self, self._RESUME_KEYS)
 
     def set_resume_state(self, state: dict[str, torch.Tensor]) -> None:
-        missing = [key for key in self._RESUME_KEYS if key not in state]
-        if missing:
-            raise ValueError(f"strike task resume state lacks {missing}")
-        for key in self._RESUME_KEYS:
-            expected = tuple(getattr(self, key).shape)
-            if tuple(state[key].shape) != expected:
-                raise ValueError(f"strike task resume state '{key}' has shape {tuple(state[key].shape)}; this task "
-                                 f"has {expected}")
-        for key in self._RESUME_KEYS:
-            setattr(self, key, state[key].to(device=self.device, dtype=getattr(self, key).dtype).clone())
+        restore_tensors(self, self._RESUME_KEYS, state, "strike task")
 
     def metrics(self, state: CharacterState) -> dict[str, torch.Tensor]:
         """``target_hit`` [N] 0/1 and ``strike_distance`` [N], the closest approach so far (m)."""
