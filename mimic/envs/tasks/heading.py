@@ -29,8 +29,8 @@ import math
 import torch
 
 from mimic.config import EnvCfg, HeadingTaskCfg
+from mimic.envs.tasks.base import restore_tensors, saved_tensors
 from mimic.motion.rotations import heading_angle
-from mimic.envs.tasks.base import copy_resume_tensors, restore_resume_tensors
 from mimic.motion.state import CharacterState
 
 __all__ = ["HeadingTask", "heading_reward", "heading_goal_observation", "planar_heading_metrics"]
@@ -192,10 +192,10 @@ class HeadingTask:
     _RESUME_KEYS = ("target_angle", "target_speed", "steps_to_change")
 
     def get_resume_state(self) -> dict[str, torch.Tensor]:
-        return copy_resume_tensors(self, self._RESUME_KEYS)
+        return saved_tensors(self, self._RESUME_KEYS)
 
     def set_resume_state(self, state: dict[str, torch.Tensor]) -> None:
-        restore_resume_tensors(self, state, self._RESUME_KEYS, "heading")
+        restore_tensors(self, self._RESUME_KEYS, state, "heading task")
         # The metrics' window restarts: it would hold positions the checkpoint did not keep.
         self.steps_since_change = torch.zeros_like(self.steps_since_change)
 

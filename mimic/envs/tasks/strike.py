@@ -17,8 +17,8 @@ from __future__ import annotations
 import torch
 
 from mimic.config import EnvCfg, StrikeTaskCfg
+from mimic.envs.tasks.base import restore_tensors, saved_tensors
 from mimic.motion.rotations import heading_quat_inv, quat_rotate
-from mimic.envs.tasks.base import copy_resume_tensors, restore_resume_tensors
 from mimic.motion.state import CharacterState
 
 __all__ = ["StrikeTask", "strike_reward", "strike_goal_observation", "clip_strike_point"]
@@ -121,10 +121,10 @@ class StrikeTask:
     _RESUME_KEYS = ("target_pos", "hit", "closest")
 
     def get_resume_state(self) -> dict[str, torch.Tensor]:
-        return copy_resume_tensors(self, self._RESUME_KEYS)
+        return saved_tensors(self, self._RESUME_KEYS)
 
     def set_resume_state(self, state: dict[str, torch.Tensor]) -> None:
-        restore_resume_tensors(self, state, self._RESUME_KEYS, "strike")
+        restore_tensors(self, self._RESUME_KEYS, state, "strike task")
 
     def metrics(self, state: CharacterState) -> dict[str, torch.Tensor]:
         """``target_hit`` [N] 0/1 and ``strike_distance`` [N], the closest approach so far (m)."""
