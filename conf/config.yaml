@@ -6,6 +6,7 @@ defaults:
   - character: humanoid
   - skill: walk
   - reward: paper
+  - terrain: flat  # the plane; stairs | gaps | mixed | beam: strips of obstacles (mimic/envs/terrain.py)
   - task: none  # after reward: a task may set reward options (conf/task/heading.yaml)
   - algo: ppo
   - override hydra/job_logging: disabled  # scripts/train.py writes the run's train.log itself (mimic/cli.py)

@@ -132,6 +132,11 @@ class EnvCfg:
     max_body_speed: float = spec(100.0, gt=0)  # m/s; a body faster than this is a physics failure (the env restarts)
     reference_action_obs: bool = True  # observe the action that reproduces the next reference pose (not in the paper)
     residual_action: bool = True  # the action is an offset from that reference action (not in the paper)
+    # Heightmap observation, on a terrain other than flat (mimic.envs.heightmap): terrain heights relative to the root
+    # on a grid in the character's heading frame
+    heightmap_size: List[int] = spec(lambda: [32, 32], ge=2)  # [forward, lateral] samples
+    heightmap_spacing: float = spec(0.125, gt=0)  # [m] between samples
+    heightmap_forward: float = spec(1.0)  # [m] the grid's centre lies this far ahead of the root
 
 
 @dataclass
@@ -165,6 +170,12 @@ class PPOCfg:
     obs_norm_min_std: float = spec(1e-2, gt=0)  # floor of the normaliser's std
     obs_norm_freeze_samples: Optional[int] = spec(None, ge=0)  # stop updating the normaliser after this many samples
     hidden_precision: HiddenPrecision = HiddenPrecision.auto  # hidden layers' arithmetic: float32 | bfloat16 | auto
+    # When the observation carries a heightmap (a terrain other than flat), both networks encode it first (paper,
+    # fig. 4): convolutions, then a fully connected layer, whose output joins the rest of the observation
+    heightmap_channels: List[int] = spec(lambda: [16, 32, 32], ge=1)  # filters per convolution (paper)
+    heightmap_kernels: List[int] = spec(lambda: [8, 4, 4], ge=1)  # their square kernel sizes (paper)
+    heightmap_strides: List[int] = spec(lambda: [2, 2, 1], ge=1)  # their strides (not in the paper)
+    heightmap_features: int = spec(64, ge=1)  # units of the fully connected layer after them (paper)
 
 
 @dataclass
@@ -261,15 +272,42 @@ class RewardCfg:
 
 
 @dataclass
-class TaskCfg:
-    """A task goal on top of imitation (conf/task/<name>.yaml); ``none`` is pure imitation."""
+class TerrainCfg:
+    """The ground (conf/terrain/<name>.yaml; mimic.envs.terrain): ``flat`` is the plane; the others are strips of
+    obstacles along +x, side by side in one heightfield, env i on strip i mod ``strips``. A kind takes the keys its
+    generator names (mimic.envs.terrain_kinds); the others stay null. Ranges [lo, hi] are drawn uniformly."""
 
-    name: str = spec(MISSING, choices=("none", "heading", "strike"))
+    name: str = spec(MISSING, choices=("flat", "stairs", "gaps", "mixed", "beam"))
+    cell: Optional[float] = spec(None, gt=0)  # [m] heightfield grid spacing
+    strips: Optional[int] = spec(None, ge=1)  # distinct strips (fewer than envs: envs share them round-robin)
+    strip_length: Optional[float] = spec(None, gt=0)  # [m] along +x; beyond its end lies the pit
+    strip_width: Optional[float] = spec(None, gt=0)  # [m]
+    start_length: Optional[float] = spec(None, gt=0)  # [m] flat run-up at each strip's start, where envs spawn
+    spawn_x: Optional[float] = spec(None, ge=0)  # [m] the env origin's distance from its strip's start
+    pit_depth: Optional[float] = spec(None, gt=0)  # [m] floor of gaps, of the pit around the beam and around it all
+    step_height: Optional[List[float]] = spec(None, ge=0)  # [m] stairs, mixed: riser height
+    step_length: Optional[List[float]] = spec(None, gt=0)  # [m] stairs: tread depth
+    steps_per_flight: Optional[List[int]] = spec(None, ge=1)  # stairs: steps up, then as many down
+    landing_length: Optional[List[float]] = spec(None, gt=0)  # [m] stairs: flat between flights
+    gap_length: Optional[List[float]] = spec(None, gt=0)  # [m] gaps, mixed: gap width along x
+    platform_length: Optional[List[float]] = spec(None, gt=0)  # [m] gaps, mixed: flat ground between obstacles
+    block_height: Optional[List[float]] = spec(None, gt=0)  # [m] mixed: blocks to step over
+    block_length: Optional[List[float]] = spec(None, gt=0)  # [m] mixed: their length along x
+    beam_width: Optional[float] = spec(None, gt=0)  # [m] beam: width of the balance beam
+    beam_amplitude: Optional[List[float]] = spec(None, ge=0)  # [m] beam: lateral swing of its centre line
+    beam_wavelength: Optional[List[float]] = spec(None, gt=0)  # [m] beam: length of one swing
 
 
 @dataclass
-class HeadingTaskCfg(TaskCfg):
-    """Target heading (DeepMimic sec. 9; mimic.envs.tasks.heading)."""
+class TaskCfg:
+    """A task goal on top of imitation (conf/task/<name>.yaml); ``none`` is pure imitation."""
+
+    name: str = spec(MISSING, choices=("none", "heading", "strike", "traverse"))
+
+
+@dataclass
+class VelocityGoalCfg(TaskCfg):
+    """A goal to move along a ground direction d* at a speed v*: the keys the heading and traverse tasks share."""
 
     imitation_weight: float = spec(MISSING, ge=0)  # w_I of r = (w_I r_I + w_G r_G) / (w_I + w_G)
     task_weight: float = spec(MISSING, ge=0)  # w_G
@@ -280,6 +318,12 @@ class HeadingTaskCfg(TaskCfg):
     speed_reference: str = spec(MISSING, choices=("clip", "absolute"))  # speeds in units of the clips' speed, or m/s
     speed_min: float = spec(MISSING, ge=0)  # v* is drawn uniformly in [speed_min, speed_max]
     speed_max: float = spec(MISSING, ge=0)
+
+
+@dataclass
+class HeadingTaskCfg(VelocityGoalCfg):
+    """Target heading (DeepMimic sec. 9; mimic.envs.tasks.heading)."""
+
     change_interval_min_s: float = spec(MISSING, gt=0)  # d* holds for a uniform time in [min, max] s ...
     change_interval_max_s: float = spec(MISSING, gt=0)
     max_turn_deg: float = spec(MISSING, ge=0)  # ... then turns by a uniform angle in +- this
@@ -302,8 +346,18 @@ class StrikeTaskCfg(TaskCfg):
     distance_scale: float = spec(MISSING, gt=0)  # r_G = exp(-distance_scale |p_target - p_effector|^2) until hit
 
 
+@dataclass
+class TraverseTaskCfg(VelocityGoalCfg):
+    """Terrain traversal (DeepMimic sec. 9): heading with d* along the terrain's path (mimic.envs.tasks.traverse);
+    v* is drawn once per episode."""
+
+    metric_window_s: float = spec(MISSING, gt=0)  # [s] the metrics use the COM's mean velocity over this window ...
+    metric_settle_s: float = spec(MISSING, gt=0)  # [s] ... from this long after each reset
+
+
 # Task name -> its schema. conf/task/<name>.yaml names its schema in its defaults list (/schema/task/<name>).
-TASK_SCHEMAS: dict[str, type[TaskCfg]] = {"none": TaskCfg, "heading": HeadingTaskCfg, "strike": StrikeTaskCfg}
+TASK_SCHEMAS: dict[str, type[TaskCfg]] = {"none": TaskCfg, "heading": HeadingTaskCfg, "strike": StrikeTaskCfg,
+                                          "traverse": TraverseTaskCfg}
 
 
 @dataclass
@@ -317,6 +371,7 @@ class Config:
     skill: Optional[SkillCfg] = None
     task: Optional[TaskCfg] = None
     reward: Optional[RewardCfg] = None
+    terrain: Optional[TerrainCfg] = None  # null: flat (a run saved before terrains existed)
     seed: int = 0  # seeds the networks, the envs (seed + rank) and the evaluation envs (seed + 1)
     resume: Optional[str] = None  # run directory or checkpoint file to continue from
     run_dir: Optional[str] = None  # null: Hydra's output directory (or the resumed run's directory)
@@ -498,6 +553,8 @@ def run_config(saved: Mapping) -> DictConfig:
     task = saved.get("task")
     if isinstance(task, Mapping):
         typed.task = OmegaConf.structured(section_schema(task, TaskCfg))
+    if isinstance(saved, Mapping) and "terrain" not in saved:  # saved before terrains existed: it ran on the plane
+        typed.terrain = OmegaConf.structured(TerrainCfg(name="flat"))
     for key, value in _BEFORE_THE_KEY.items():
         section = _select(saved, key.rsplit(".", 1)[0])
         if isinstance(section, Mapping) and _select(saved, key) is _MISSING:

@@ -117,7 +117,10 @@ class MujocoScene:
     switched off because the scene is only ever posed (``mj_forward``), never simulated.
     """
 
-    def __init__(self, mjcf_path: str | Path, ghost: bool = False, width: int = 640, height: int = 480):
+    def __init__(self, mjcf_path: str | Path, ghost: bool = False, width: int = 640, height: int = 480,
+                 ground=None):
+        """``ground``: a terrain heightfield to draw (``mimic.envs.sim.backend.GroundField``: heights [rows, cols],
+        cell, origin of vertex (0, 0), floor), the floor plane lowered to its ``floor``; None: the plane at 0."""
         import mujoco
 
         self.skeleton = Skeleton.from_mjcf(mjcf_path)
@@ -142,8 +145,11 @@ class MujocoScene:
         spec.add_material(name="grid", textures=textures, texuniform=True, texrepeat=[1.0, 1.0])
         spec.worldbody.add_geom(
             name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[200.0, 200.0, 0.1], material="grid",
-            contype=0, conaffinity=0,
+            # Under a terrain: 1 cm below its floor, so that the two never fight over the same pixels.
+            contype=0, conaffinity=0, pos=[0.0, 0.0, 0.0 if ground is None else float(ground.floor) - 0.01],
         )
+        if ground is not None:
+            self._add_ground(mujoco, spec, ground)
 
         character = self._copy(mujoco, mjcf_path, CHARACTER_RGBA)
         # A light that rides above the character keeps its shadow in the shadow map however far it walks.
@@ -162,6 +168,21 @@ class MujocoScene:
         self._src, self._dst = self._qpos_map("character/")
         if ghost:
             self._ghost_src, self._ghost_dst = self._qpos_map("ghost/")
+
+    @staticmethod
+    def _add_ground(mujoco, spec, ground) -> None:
+        """The heightfield as MuJoCo's: elevations ``low + data * (high - low)`` on vertices ``cell`` apart."""
+        heights = np.asarray(ground.heights, dtype=np.float64)
+        rows, cols = heights.shape
+        low, high = float(heights.min()), float(heights.max())
+        span = max(high - low, 1e-3)
+        hx, hy = 0.5 * (cols - 1) * ground.cell, 0.5 * (rows - 1) * ground.cell
+        spec.add_hfield(name="terrain", nrow=rows, ncol=cols, size=[hx, hy, span, 0.05],
+                        userdata=((heights - low) / span).astype(np.float32).flatten().tolist())
+        spec.worldbody.add_geom(
+            name="terrain", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain", material="grid",
+            pos=[ground.origin[0] + hx, ground.origin[1] + hy, low], contype=0, conaffinity=0,
+        )
 
     @staticmethod
     def _copy(mujoco, mjcf_path, rgba) -> "mujoco.MjSpec":
@@ -272,12 +293,12 @@ def _is_software_gl() -> bool:
 class _MujocoPainter:
     name = "mujoco"
 
-    def __init__(self, mjcf_path: str | Path, width: int, height: int, ghost: bool):
+    def __init__(self, mjcf_path: str | Path, width: int, height: int, ghost: bool, ground=None):
         import importlib
 
         import mujoco
 
-        self.scene = MujocoScene(mjcf_path, ghost=ghost, width=width, height=height)
+        self.scene = MujocoScene(mjcf_path, ghost=ghost, width=width, height=height, ground=ground)
         platform = headless_gl_platform()
         try:
             gl = importlib.import_module(f"mujoco.{platform}")
@@ -459,23 +480,25 @@ def _as_frames(joint_q, skeleton: Skeleton, what: str) -> torch.Tensor:
     return q
 
 
-def _open_painter(backend: str, mjcf_path, skeleton, width, height, camera, ghost: bool):
+def _open_painter(backend: str, mjcf_path, skeleton, width, height, camera, ghost: bool, ground=None):
     if backend not in ("auto", *BACKENDS):
         raise ValueError(f"unknown render backend {backend!r}; choose auto, {', '.join(BACKENDS)}")
     if backend in ("auto", "mujoco"):
         try:
-            return _MujocoPainter(mjcf_path, width, height, ghost)
+            return _MujocoPainter(mjcf_path, width, height, ghost, ground)
         except RenderBackendUnavailable as exc:
             if backend == "mujoco":
                 raise
             print(f"render: mujoco backend unavailable ({exc}); falling back to matplotlib", file=sys.stderr)
+    if ground is not None:
+        print("render: the matplotlib backend does not draw the terrain", file=sys.stderr)
     return _MatplotlibPainter(skeleton, width, height, camera, ghost)
 
 
 class _Replay:
     """An opened backend plus everything it draws from: validated frames, the ghost already offset, the camera."""
 
-    def __init__(self, mjcf_path, frames_joint_q, ghost_joint_q, backend, width, height, ghost_offset):
+    def __init__(self, mjcf_path, frames_joint_q, ghost_joint_q, backend, width, height, ghost_offset, ground=None):
         skeleton = Skeleton.from_mjcf(mjcf_path)
         q = _as_frames(frames_joint_q, skeleton, "frames_joint_q")
         ghost = None
@@ -485,7 +508,8 @@ class _Replay:
                 raise ValueError(f"ghost_joint_q has shape {tuple(ghost.shape)}; frames_joint_q has {tuple(q.shape)}")
             ghost[:, 0:3] += torch.tensor(ghost_offset, dtype=ghost.dtype)
         self.camera = tracking_camera(skeleton, q[:, 0:3].numpy(), None if ghost is None else ghost[:, 0:3].numpy())
-        self.painter = _open_painter(backend, mjcf_path, skeleton, width, height, self.camera, ghost is not None)
+        self.painter = _open_painter(backend, mjcf_path, skeleton, width, height, self.camera, ghost is not None,
+                                     ground)
         if isinstance(self.painter, _MatplotlibPainter):
             self.painter.prepare(q, ghost)
         self._q = q.numpy().astype(np.float64)  # MuJoCo's qpos is float64
@@ -513,10 +537,11 @@ def render_frames(
     width: int = 640,
     height: int = 480,
     ghost_offset: tuple[float, float, float] = GHOST_OFFSET,
+    ground=None,
 ) -> tuple[str, list[np.ndarray]]:
     """(backend name, the [height, width, 3] uint8 frames ``render_video`` would encode), all in memory:
     meant for tests and notebooks; ``render_video`` streams instead."""
-    replay = _Replay(mjcf_path, frames_joint_q, ghost_joint_q, backend, width, height, ghost_offset)
+    replay = _Replay(mjcf_path, frames_joint_q, ghost_joint_q, backend, width, height, ghost_offset, ground)
     try:
         return replay.backend, [replay.frame(t).copy() for t in range(len(replay))]
     finally:
@@ -549,12 +574,14 @@ def render_video(
     height: int = 480,
     gif: bool = False,
     ghost_offset: tuple[float, float, float] = GHOST_OFFSET,
+    ground=None,
 ) -> RenderResult:
     """Render joint coordinates [T, num_coords] (one row per video frame) to an H.264 MP4 at ``out_path``, and,
     with ``gif``, the same frames to ``out_path`` with suffix ``.gif``. Prints ``render backend: <name>``.
 
     ``backend``: ``"mujoco"``, ``"matplotlib"`` or ``"auto"`` (mujoco if it can start OpenGL, else matplotlib).
-    ``ghost_joint_q`` (same shape) is drawn translucent, shifted by ``ghost_offset`` metres.
+    ``ghost_joint_q`` (same shape) is drawn translucent, shifted by ``ghost_offset`` metres. ``ground``: a terrain
+    heightfield under the character (see ``MujocoScene``; the matplotlib backend does not draw it).
     """
     import imageio_ffmpeg
 
@@ -566,7 +593,7 @@ def render_video(
     if out_path.suffix.lower() != ".mp4":
         raise ValueError(f"out_path must end in .mp4 (ffmpeg picks the container from it), got {out_path}")
     out_path.parent.mkdir(parents=True, exist_ok=True)
-    replay = _Replay(mjcf_path, frames_joint_q, ghost_joint_q, backend, width, height, ghost_offset)
+    replay = _Replay(mjcf_path, frames_joint_q, ghost_joint_q, backend, width, height, ghost_offset, ground)
     print(f"render backend: {replay.backend}")
     # macro_block_size=1: keep the exact size (imageio-ffmpeg would otherwise rescale to multiples of 16).
     writer = imageio_ffmpeg.write_frames(

@@ -70,9 +70,15 @@ def main(argv: list[str] | None = None) -> dict:
           f"{' | fell' if fell else ''}")
     run_dir = Path(args.get("run") or Path(source).parent.parent)
     out = Path(args.get("out") or run_dir / "replay.mp4")
-    result = render_video(env.character.mjcf_path, torch.stack(sim_q).cpu(), out,
+    sim_q = torch.stack(sim_q).cpu()
+    ground = None
+    if env.terrain is not None:  # the terrain under the episode's path, 4 m around it
+        low, high = sim_q[:, :2].amin(0) - 4.0, sim_q[:, :2].amax(0) + 4.0
+        ground = env.terrain.local_ground(0, tuple(low.tolist()), tuple(high.tolist()))
+    result = render_video(env.character.mjcf_path, sim_q, out,
                           fps=int(round(env.settings.policy_hz)), ghost_joint_q=torch.stack(ref_q).cpu(),
-                          backend=args.get("backend", "auto"), gif=args.get("gif", "false").lower() == "true")
+                          backend=args.get("backend", "auto"), gif=args.get("gif", "false").lower() == "true",
+                          ground=ground)
     print(f"wrote {result.path} ({result.frames} frames, backend {result.backend})")
     env.close()
     return {"nr": nr, "episode_length": steps, "frames": result.frames, "path": result.path}

@@ -134,9 +134,10 @@ def compose_all(choices):
 def test_every_group_option_composes_and_validates():
     """Every option of every group (the others at their defaults), and every task with every reward (a task may
     set reward keys). The full character x skill x task x reward product is the slow test below."""
-    choices = [[f"{group}={option}"] for group in ("character", "skill", "task", "reward", "algo")
+    choices = [[f"{group}={option}"] for group in ("character", "skill", "task", "reward", "algo", "terrain")
                for option in options(group)]
     choices += [[f"task={t}", f"reward={r}"] for t in options("task") for r in options("reward")]
+    choices += [[f"task={t}", f"terrain={g}"] for t in options("task") for g in options("terrain")]
     seen = {tuple(o) for o, _ in compose_all(choices)}
     assert len(seen) == len(choices) and len(choices) > 25
 
@@ -178,7 +179,7 @@ def test_every_key_has_exactly_one_default():
     them; the groups' values are their yamls' and the schema gives them no default (MISSING or None)."""
     assert set(OmegaConf.load(CONF_DIR / "config.yaml")) == {"defaults", "hydra"}  # no values of its own
     checked = 0
-    for group in ("character", "skill", "task", "reward", "algo"):
+    for group in ("character", "skill", "task", "reward", "algo", "terrain"):
         for option in options(group):
             keys = mimic.config._group_leaves(CONF_DIR, group, option)
             for key in keys:

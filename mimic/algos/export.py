@@ -23,6 +23,7 @@ from torch import nn
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from mimic.algos.networks import OBS_KEY, MixedPrecisionMLP
+from mimic.algos.encoders import HeightmapNet
 from mimic.algos.normalizer import RunningNormalizer
 from mimic.errors import UserError
 
@@ -52,6 +53,8 @@ def deterministic_policy(actor) -> nn.Sequential:
     normalizer, mlp, _ = parts
     if isinstance(mlp, MixedPrecisionMLP):
         mlp = nn.Sequential(*mlp)  # Sequential.forward: every layer in float32
+    elif isinstance(mlp, HeightmapNet) and isinstance(mlp.mlp, MixedPrecisionMLP):
+        mlp = mlp.with_mlp(nn.Sequential(*mlp.mlp))
     return nn.Sequential(normalizer, mlp)
 
 

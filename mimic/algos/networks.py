@@ -2,6 +2,12 @@
 
 One ``RunningNormalizer`` instance is the first layer of both networks, so the statistics are saved with the
 policy and applied identically in collection, in the loss, in evaluation and in replay.
+
+When the observation ends with a heightmap (``mimic.algos.encoders.HeightmapInput``, read off the env), both
+networks encode it with their own convolutional encoder before the MLP (paper, fig. 4), and the normaliser
+passes it through unchanged: the heights are metres relative to the root, already of order one, and per-entry
+statistics would give every cell of the image its own offset and scale (the convolution shares its filters over
+cells) and clip a rare obstacle on mostly flat ground at ``obs_norm_clip`` standard deviations of flat ground.
 """
 
 from __future__ import annotations
@@ -15,18 +21,20 @@ from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
 from torch import nn
 from torchrl.modules import MLP, IndependentNormal, ProbabilisticActor, ValueOperator
 
+from mimic.algos.encoders import HeightmapEncoder, HeightmapInput, HeightmapNet
 from mimic.algos.normalizer import RunningNormalizer
 from mimic.config import HiddenPrecision, as_member
 
 OBS_KEY = "observation"
 
 
-def make_normalizer(obs_dim: int, algo_cfg) -> RunningNormalizer:
+def make_normalizer(obs_dim: int, algo_cfg, passthrough_from: int | None = None) -> RunningNormalizer:
     return RunningNormalizer(
         obs_dim,
         clip=algo_cfg.obs_norm_clip,
         min_std=algo_cfg.obs_norm_min_std,
         freeze_after=algo_cfg.obs_norm_freeze_samples,
+        passthrough_from=passthrough_from,
     )
 
 
@@ -73,6 +81,18 @@ def _mlp(in_dim: int, out_dim: int, hidden: Sequence[int], bf16: bool = False) -
     return MixedPrecisionMLP(mlp) if bf16 else mlp
 
 
+def _body(in_dim: int, out_dim: int, hidden: Sequence[int], bf16: bool, heightmap: HeightmapInput | None,
+          algo_cfg) -> nn.Module:
+    """The MLP, behind a heightmap encoder when the observation carries a heightmap."""
+    if heightmap is None:
+        return _mlp(in_dim, out_dim, hidden, bf16)
+    if heightmap.start + heightmap.shape[0] * heightmap.shape[1] != in_dim:
+        raise ValueError(f"the heightmap {heightmap} does not end the {in_dim}-entry observation")
+    encoder = HeightmapEncoder(heightmap.shape, algo_cfg.heightmap_channels, algo_cfg.heightmap_kernels,
+                               algo_cfg.heightmap_strides, algo_cfg.heightmap_features)
+    return HeightmapNet(heightmap, encoder, _mlp(heightmap.start + encoder.features, out_dim, hidden, bf16))
+
+
 def _last_linear(module: nn.Module) -> nn.Linear:
     return [m for m in module.modules() if isinstance(m, nn.Linear)][-1]
 
@@ -86,13 +106,16 @@ def make_actor(
     out_init: float,
     action_spec=None,
     bf16: bool = False,
+    heightmap: HeightmapInput | None = None,
+    algo_cfg=None,
 ) -> ProbabilisticActor:
-    """Gaussian policy ``N(mlp(norm(obs)), std)`` with a state-independent std (a buffer when fixed).
+    """Gaussian policy ``N(mlp(norm(obs)), std)`` with a state-independent std (a buffer when fixed); with a
+    ``heightmap`` the MLP sits behind its encoder (``algo_cfg``'s ``heightmap_*`` sizes).
 
     Actions are not squashed or clipped here: the log-probabilities stay those of the sampled values, and the
     env clamps to its bounds.
     """
-    mlp = _mlp(normalizer.size, action_dim, hidden, bf16)
+    mlp = _body(normalizer.size, action_dim, hidden, bf16, heightmap, algo_cfg)
     last = _last_linear(mlp)
     nn.init.uniform_(last.weight, -out_init, out_init)
     nn.init.zeros_(last.bias)
@@ -110,9 +133,11 @@ def make_actor(
     )
 
 
-def make_critic(normalizer: RunningNormalizer, hidden: Sequence[int], bf16: bool = False) -> ValueOperator:
-    """State value ``V(norm(obs))`` written to ``"state_value"``."""
-    return ValueOperator(nn.Sequential(normalizer, _mlp(normalizer.size, 1, hidden, bf16)), in_keys=[OBS_KEY])
+def make_critic(normalizer: RunningNormalizer, hidden: Sequence[int], bf16: bool = False,
+                heightmap: HeightmapInput | None = None, algo_cfg=None) -> ValueOperator:
+    """State value ``V(norm(obs))`` written to ``"state_value"`` (behind its own heightmap encoder, if any)."""
+    body = _body(normalizer.size, 1, hidden, bf16, heightmap, algo_cfg)
+    return ValueOperator(nn.Sequential(normalizer, body), in_keys=[OBS_KEY])
 
 
 def actor_normalizer(actor: ProbabilisticActor) -> RunningNormalizer:
@@ -125,9 +150,11 @@ def action_std(actor: ProbabilisticActor) -> torch.Tensor:
     return scale.state_independent_scale.detach().exp().clamp_min(scale.scale_lb)
 
 
-def build_actor_critic(obs_dim: int, action_dim: int, algo_cfg, action_spec=None, device=None):
-    """(actor, critic, normalizer) from the ``algo`` config section, on ``device``."""
-    normalizer = make_normalizer(obs_dim, algo_cfg)
+def build_actor_critic(obs_dim: int, action_dim: int, algo_cfg, action_spec=None, device=None,
+                       heightmap: HeightmapInput | None = None):
+    """(actor, critic, normalizer) from the ``algo`` config section, on ``device``; ``heightmap``: where the
+    observation's heightmap is (``mimic.algos.encoders.heightmap_input(env)``), None if it has none."""
+    normalizer = make_normalizer(obs_dim, algo_cfg, None if heightmap is None else heightmap.start)
     bf16 = hidden_layers_in_bf16(algo_cfg.hidden_precision, device)
     actor = make_actor(
         normalizer,
@@ -138,8 +165,10 @@ def build_actor_critic(obs_dim: int, action_dim: int, algo_cfg, action_spec=None
         algo_cfg.actor_out_init,
         action_spec=action_spec,
         bf16=bf16,
+        heightmap=heightmap,
+        algo_cfg=algo_cfg,
     )
-    critic = make_critic(normalizer, algo_cfg.critic_hidden, bf16)
+    critic = make_critic(normalizer, algo_cfg.critic_hidden, bf16, heightmap, algo_cfg)
     if device is not None:
         actor.to(device)
         critic.to(device)

@@ -21,14 +21,18 @@ class RunningNormalizer(nn.Module):
         clip: clamp of the normalised value, in standard deviations.
         min_std: floor of the standard deviation, so near-constant features are not blown up.
         freeze_after: stop updating once this many samples have been counted (``None``: never freeze).
+        passthrough_from: features from this index on leave ``forward`` unchanged (statistics are still kept;
+            ``None``: every feature is normalised).
     """
 
-    def __init__(self, size: int, clip: float = 5.0, min_std: float = 1e-2, freeze_after: int | None = None):
+    def __init__(self, size: int, clip: float = 5.0, min_std: float = 1e-2, freeze_after: int | None = None,
+                 passthrough_from: int | None = None):
         super().__init__()
         self.size = int(size)
         self.clip = float(clip)
         self.min_std = float(min_std)
         self.freeze_after = None if freeze_after is None else int(freeze_after)
+        self.passthrough_from = None if passthrough_from is None else int(passthrough_from)
         self.register_buffer("count", torch.zeros((), dtype=torch.float64))
         self.register_buffer("sum", torch.zeros(size, dtype=torch.float64))
         self.register_buffer("sumsq", torch.zeros(size, dtype=torch.float64))
@@ -72,7 +76,12 @@ class RunningNormalizer(nn.Module):
         self.std.copy_(std)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return ((x - self.mean) / self.std).clamp(-self.clip, self.clip)
+        normed = ((x - self.mean) / self.std).clamp(-self.clip, self.clip)
+        if self.passthrough_from is None:
+            return normed
+        return torch.cat([normed[..., : self.passthrough_from], x[..., self.passthrough_from:]], dim=-1)
 
     def extra_repr(self) -> str:
-        return f"size={self.size}, clip={self.clip}, min_std={self.min_std}, freeze_after={self.freeze_after}"
+        passthrough = "" if self.passthrough_from is None else f", passthrough_from={self.passthrough_from}"
+        return (f"size={self.size}, clip={self.clip}, min_std={self.min_std}, freeze_after={self.freeze_after}"
+                + passthrough)

@@ -9,6 +9,7 @@ import torch
 from omegaconf import DictConfig
 
 from mimic.algos.checkpoint import load_checkpoint, load_latest
+from mimic.algos.encoders import heightmap_input
 from mimic.algos.networks import build_actor_critic
 from mimic.config import run_config
 
@@ -36,7 +37,7 @@ def load_policy(run_or_checkpoint: str | Path, env, device=None) -> LoadedPolicy
     obs_dim = env.observation_spec["observation"].shape[-1]
     action_dim = env.action_spec.shape[-1]
     actor, _, _ = build_actor_critic(obs_dim, action_dim, cfg.algo, action_spec=env.action_spec,
-                                     device=device or env.device)
+                                     device=device or env.device, heightmap=heightmap_input(env))
     actor.load_state_dict(state["actor"])
     actor.eval()
     return LoadedPolicy(path, cfg, actor, int(state["iteration"]), int(state["samples"]))

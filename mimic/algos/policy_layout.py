@@ -1,11 +1,12 @@
 """What each entry of a policy's input (the observation) and output (the action) means, read off the env the
 policy was trained in and the run's config: the document that goes beside an exported model.
 
-The observation is ``[paper state | reference action | task goal]`` (``MimicEnv._observe``), the paper state laid
-out as in ``mimic.envs.observations.mimic_observation``; the action is per actuated joint in the character's
-order (``mimic.envs.actions``). The env is only read here (duck-typed: ``character``, ``task``, the specs), so the
-learner's package still imports nothing of ``mimic.envs``. The slices are checked to cover the env's observation
-and action exactly, so a layout that drifts from the env fails the export instead of mislabelling it.
+The observation is ``[paper state | reference action | task goal | heightmap]`` (``MimicEnv._observe``), the
+paper state laid out as in ``mimic.envs.observations.mimic_observation``; the action is per actuated joint in the
+character's order (``mimic.envs.actions``). The env is only read here (duck-typed: ``character``, ``task``,
+``heightmap_layout``, the specs), so the learner's package still imports nothing of ``mimic.envs``. The slices are
+checked to cover the env's observation and action exactly, so a layout that drifts from the env fails the export
+instead of mislabelling it.
 """
 
 from __future__ import annotations
@@ -75,6 +76,13 @@ def observation_layout(env, cfg) -> list[dict]:
             "task": str(cfg.task.name),
             "description": f"goal of the '{cfg.task.name}' task in the heading frame "
                            f"(mimic/envs/tasks/{cfg.task.name}.py)"}))
+    heightmap = getattr(env, "heightmap_layout", None)
+    if heightmap is not None:
+        rows, cols = heightmap["shape"]
+        parts.append(("heightmap", rows * cols, {
+            "shape": [rows, cols],
+            "description": "ground height minus root height (m) on a grid in the heading frame, row-major: "
+                           f"{rows} rows ahead of the root x {cols} across it (mimic/envs/heightmap.py)"}))
     return _checked(_slices(parts), env.observation_spec["observation"].shape[-1], "observation")
 
 

@@ -51,6 +51,7 @@ from mimic.algos.checkpoint import (
     set_aside_newer,
 )
 from mimic.algos.distributed import SingleProcess, agreed_choice, mean_over_ranks, update_normalizer
+from mimic.algos.encoders import heightmap_input
 from mimic.algos.evaluate import evaluate
 from mimic.algos.logger import RunLogger
 from mimic.algos.networks import OBS_KEY, build_actor_critic, hidden_layers_in_bf16
@@ -153,7 +154,8 @@ class Trainer:
         cfg.algo.hidden_precision = (HiddenPrecision.bfloat16 if hidden_layers_in_bf16(
             cfg.algo.hidden_precision, self.device) else HiddenPrecision.float32)
         self.actor, self.critic, self.normalizer = build_actor_critic(
-            obs_dim, action_dim, cfg.algo, action_spec=self.env.action_spec, device=self.device
+            obs_dim, action_dim, cfg.algo, action_spec=self.env.action_spec, device=self.device,
+            heightmap=heightmap_input(self.env),
         )
         self.loss = make_loss(self.actor, self.critic, cfg.algo)
         self.optimizer = make_optimizer(self.actor, self.critic, cfg.algo)

@@ -8,10 +8,11 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from mimic.config import EnvCfg, RewardCfg, SkillCfg, TaskCfg, typed_section
+from mimic.config import EnvCfg, RewardCfg, SkillCfg, TaskCfg, TerrainCfg, typed_section
 from mimic.envs.character import Character, load_character
 from mimic.envs.mimic_env import MimicEnv
 from mimic.envs.tasks import make_task
+from mimic.envs.terrain import build_terrain
 from mimic.errors import ConfigError
 from mimic.motion.clip import CLIP_LAYOUTS, load_clip
 from mimic.motion.library import MotionLibrary
@@ -65,7 +66,9 @@ def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: 
              seed: int | None = None) -> MimicEnv:
     """The training env of ``cfg`` or, with ``eval_mode``, its evaluation twin: no RSI, every episode from the
     clip start, episodes as long as the evaluation horizon, ET as configured (so a fall ends the episode). Each
-    section of ``cfg`` is checked against its schema (mimic.config)."""
+    section of ``cfg`` is checked against its schema (mimic.config). The terrain (``cfg.terrain``; none or
+    ``flat``: the plane) is drawn from the env's seed, so evaluation envs (seed + 1) walk strips training never
+    saw."""
     env_cfg = typed_section(cfg["env"], EnvCfg, "env")
     if num_envs is not None:
         env_cfg = dataclasses.replace(env_cfg, num_envs=int(num_envs))
@@ -74,9 +77,13 @@ def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: 
     character = load_character(cfg["character"])
     skill = _skill(cfg["skill"])
     library = build_library(character, skill_clips(character, skill), env_cfg.device)
+    seed = int(seed if seed is not None else cfg["seed"])
+    terrain_cfg = cfg.get("terrain")
+    terrain = build_terrain(None if terrain_cfg is None else typed_section(terrain_cfg, TerrainCfg, "terrain"),
+                            env_cfg.num_envs, seed, env_cfg.device)
     task_cfg = typed_section(cfg["task"], TaskCfg, "task")
-    task = make_task(task_cfg, character, env_cfg, library)
+    task = make_task(task_cfg, character, env_cfg, library, terrain=terrain)
     weights = (task_cfg.imitation_weight, task_cfg.task_weight) if task is not None else None
     return MimicEnv(character, library, typed_section(cfg["reward"], RewardCfg, "reward"), env_cfg,
-                    seed=int(seed if seed is not None else cfg["seed"]), task=task, task_weights=weights,
-                    fall_contact_body_ids=skill_fall_contact_body_ids(character, skill))
+                    seed=seed, task=task, task_weights=weights,
+                    fall_contact_body_ids=skill_fall_contact_body_ids(character, skill), terrain=terrain)

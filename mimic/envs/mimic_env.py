@@ -7,6 +7,13 @@ reference pose and velocities (Reference State Initialization, ``rsi``) or at th
 character's, none meaning no contact termination), at the time limit or at the end of a
 non-looping clip (-> ``truncated``), or when the physics of that env blows up (-> ``terminated`` with
 ``sim_failure`` set; the env is reset on its own and counted in ``sim_failures``).
+
+On a ``terrain`` (``mimic.envs.terrain``; None: the plane at z = 0) every env lives on its own place of one
+heightfield: a reset lifts the reference pose onto the ground under it, the reward compares the simulated
+character with the reference raised onto the ground under the reference's root (so heights above the ground
+match, as in the released code), the observed root height is its height above the ground under it, a
+heightmap (``mimic.envs.heightmap``) is appended to the observation, and under ET a root that sinks below the
+terrain's ``fall_height`` (down a gap, into the pit) ends the episode as a fall does.
 """
 
 from __future__ import annotations
@@ -22,11 +29,13 @@ from torchrl.envs import EnvBase
 from mimic.config import EnvCfg, RewardCfg
 from mimic.envs.actions import ActionMap
 from mimic.envs.character import Character
+from mimic.envs.heightmap import HeightmapGrid
 from mimic.envs.joint_layout import JointLayout
 from mimic.envs.observations import mimic_observation, mimic_observation_dim
 from mimic.envs.rewards import ImitationReward, task_mix
 from mimic.envs.sim import Simulator
 from mimic.envs.tasks.base import Task
+from mimic.envs.terrain import Terrain, raised
 from mimic.motion.library import MotionLibrary
 from mimic.motion.state import CharacterState
 
@@ -47,10 +56,12 @@ class MimicEnv(EnvBase):
         task: Task | None = None,
         task_weights: tuple[float, float] | None = None,
         fall_contact_body_ids: tuple[int, ...] | None = None,
+        terrain: Terrain | None = None,
     ):
         """``task_weights``: (w_I, w_G) of the task's reward mix, given with a ``task``.
         ``fall_contact_body_ids``: bodies whose ground contact ends an episode under ET (a skill's own list,
-        see ``factory.skill_fall_contact_body_ids``); None = the character's ``fall_contact_body_ids``, () = none."""
+        see ``factory.skill_fall_contact_body_ids``); None = the character's ``fall_contact_body_ids``, () = none.
+        ``terrain``: the ground of every env (None: the plane), built for ``settings.num_envs`` envs."""
         if task is not None and task_weights is None:
             raise ValueError("a task needs its task_weights (w_I, w_G)")
         device = torch.device(settings.device)
@@ -62,13 +73,18 @@ class MimicEnv(EnvBase):
         self.task_weights = task_weights
         self.fall_contact_body_ids = tuple(character.fall_contact_body_ids if fall_contact_body_ids is None
                                            else fall_contact_body_ids)
+        if terrain is not None and terrain.num_envs != n:
+            raise ValueError(f"the terrain places {terrain.num_envs} envs, the env has {n}")
+        self.terrain = terrain
+        ground = {} if terrain is None else dict(ground=terrain.field.ground_field(),
+                                                 env_origins=terrain.env_origins.cpu().numpy())
         self.sim = Simulator(
             str(character.mjcf_path), n, device=str(device), sim_dt=1.0 / (settings.policy_hz * settings.substeps),
             substeps=settings.substeps, kp=character.kp, kd=character.kd, torque_limit=character.torque_limit,
             layout=settings.layout, shard_size=settings.shard_size, threads=settings.sim_threads,
             contact_bodies=list(self.fall_contact_body_ids), armature=character.armature,
             iterations=settings.solver_iterations, ls_iterations=settings.solver_ls_iterations,
-            njmax=settings.njmax, nconmax=settings.nconmax,
+            njmax=settings.njmax, nconmax=settings.nconmax, **ground,
         )
         self.layout = JointLayout.from_types(character.joint_types, character.joint_names, device=device)
         self.action_map = ActionMap(self.layout, character.joint_limits, device=device)
@@ -95,6 +111,12 @@ class MimicEnv(EnvBase):
         obs_dim = mimic_observation_dim(character.num_bodies) + (task.goal_dim if task is not None else 0)
         if settings.reference_action_obs:
             obs_dim += self.action_map.action_dim
+        # On a terrain the heightmap comes last: ``heightmap_layout`` tells a network where it is and its shape.
+        self.heightmap = None if terrain is None else HeightmapGrid(
+            settings.heightmap_size, settings.heightmap_spacing, settings.heightmap_forward, device)
+        self.heightmap_layout = None if self.heightmap is None else {"start": obs_dim, "shape": self.heightmap.shape}
+        if self.heightmap is not None:
+            obs_dim += self.heightmap.dim
         # Per-step task metrics (e.g. heading error) travel as info keys so evaluation can average them.
         self.metric_names = tuple(getattr(task, "metric_names", ())) if task is not None else ()
         # ... of which these are read at each episode's end instead of averaged over its steps (e.g. a hit flag).
@@ -236,7 +258,10 @@ class MimicEnv(EnvBase):
         self.step_count[env_ids] = 0
         ref = lib.sample(clips, start)
         # Both starts copy the reference pose *and* velocities; without RSI the time is always the clip start.
-        self.sim.reset_envs(env_ids, ref.joint_q, ref.joint_qd)
+        # On a terrain the pose is lifted onto the highest ground under any of its bodies.
+        joint_q = ref.joint_q if self.terrain is None else \
+            raised(ref, self.terrain.height(ref.body_pos[..., :2], env_ids).amax(-1)).joint_q
+        self.sim.reset_envs(env_ids, joint_q, ref.joint_qd)
         if self.task is not None:
             self.task.reset(env_ids, ref, self.rng)
         if self._ref_ahead is not None:
@@ -256,7 +281,11 @@ class MimicEnv(EnvBase):
         state = self.sim.get_state()
 
         failed = ~state.is_finite() | (state.body_lin_vel.norm(dim=-1).amax(-1) > self.settings.max_body_speed)
-        reward, terms = self.imitation_reward(state, ref)
+        if self.terrain is None:
+            reward, terms = self.imitation_reward(state, ref)
+        else:
+            ground_ref, ground_sim = self._ground_under(ref), self._ground_under(state)
+            reward, terms = self.imitation_reward(state, raised(ref, ground_ref), ground_sim - ground_ref)
         terms["imitation"] = reward
         if self.task is not None:
             terms["task"] = self.task.reward(state)
@@ -265,6 +294,9 @@ class MimicEnv(EnvBase):
             fell = self.sim.ground_contacts().any(-1)
         else:
             fell = torch.zeros_like(failed)  # ET off, or a skill without contact termination (e.g. the getups)
+        if self.settings.et and self.terrain is not None:
+            # A root this low is down a gap or in the pit beside the beam, whose floor a character could walk on.
+            fell = fell | (state.root_pos[:, 2] < self.terrain.fall_height)
         clip_over = ~self.library.loop[self.clip_ids] & (self.motion_time >= self.library.durations[self.clip_ids] - 1e-9)
         truncated = (self.step_count >= self.max_steps) | clip_over
         terminated = fell | failed
@@ -302,6 +334,10 @@ class MimicEnv(EnvBase):
         return TensorDict({name: terms[name].unsqueeze(-1) for name in self.reward_term_names},
                           batch_size=self.batch_size, device=self.device)
 
+    def _ground_under(self, state: CharacterState, env_ids: torch.Tensor | None = None) -> torch.Tensor:
+        """[N] terrain height under each character's root (of every env, or of ``env_ids``)."""
+        return self.terrain.height(state.root_pos[:, None, :2], env_ids)[:, 0]
+
     def _metrics(self, state: CharacterState) -> dict[str, torch.Tensor]:
         if not self.metric_names:
             return {}
@@ -312,12 +348,16 @@ class MimicEnv(EnvBase):
         rows = slice(None) if env_ids is None else env_ids
         sub = state if env_ids is None else state.index(env_ids)
         phase = self.library.phase(self.clip_ids[rows], self.motion_time[rows])
-        # [paper state | reference action | task goal]: the goal stays last, where task-specific encoders find it.
-        parts = [mimic_observation(sub, phase)]
+        # [paper state | reference action | task goal | heightmap]: the heightmap last, where its encoder finds it.
+        # On a terrain the root height is observed above the ground under the root (everything else is relative).
+        on_ground = sub if self.terrain is None else raised(sub, -self._ground_under(sub, env_ids))
+        parts = [mimic_observation(on_ground, phase)]
         if self.settings.reference_action_obs:
             parts.append(self._action_of(self._reference_ahead().joint_q[rows]))
         if self.task is not None:
             parts.append(self.task.observe(state)[rows])
+        if self.heightmap is not None:
+            parts.append(self.heightmap.observe(self.terrain, sub.root_pos, sub.root_rot, env_ids))
         obs = torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]
         if env_ids is not None:
             obs, rows_obs = self._last_obs.clone(), obs

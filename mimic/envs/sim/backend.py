@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import NamedTuple, Protocol, runtime_checkable
 
+import numpy as np
 import torch
 
 
@@ -21,6 +22,15 @@ class BackendState(NamedTuple):
     body_pos: torch.Tensor  # [N, B, 3]
     body_rot: torch.Tensor  # [N, B, 4]
     body_qd: torch.Tensor  # [N, B, 6]
+
+
+class GroundField(NamedTuple):
+    """A heightfield for the ground: ``heights[i, j]`` at world (x, y) = ``origin + (j, i) * cell``."""
+
+    heights: np.ndarray  # [rows, cols] float32, m
+    cell: float  # m
+    origin: tuple[float, float]  # world xy of vertex (0, 0)
+    floor: float  # m: the ground plane sits here, under the field and beyond its edges
 
 
 @runtime_checkable

@@ -27,7 +27,7 @@ import warp as wp
 
 import newton
 from mimic.envs.sim import newton_adapter as nwa
-from mimic.envs.sim.backend import BackendState
+from mimic.envs.sim.backend import BackendState, GroundField
 from mimic.envs.sim.scene import grid, local_body_of_mj_body, scene
 from mimic.motion.rotations import quat_normalize, quat_rotate, quat_to_rotvec
 from mimic.motion.skeleton import ROOT_COORDS
@@ -79,12 +79,15 @@ class Shard:
     """Up to ``shard_size`` characters in one MuJoCo C world, built through Newton."""
 
     def __init__(self, character, count, spacing, friction, coords, dofs, bodies,
-                 template: Shard | None = None, solver_options: dict | None = None):
-        """``template``: a freshly built shard of the same ``count`` whose model is shared (never stepped yet)."""
+                 template: Shard | None = None, solver_options: dict | None = None,
+                 ground: GroundField | None = None, origins: np.ndarray | None = None):
+        """``template``: a freshly built shard of the same ``count`` whose model is shared (never stepped yet);
+        ``origins`` [count, 3]: the characters' env origins in the shard's world (default: a grid ``spacing``
+        apart); ``ground``: a heightfield instead of the plane (a template's model already holds its own)."""
         self.count, self.coords, self.dofs, self.bodies = count, coords, dofs, bodies
-        self.origins = grid(count, spacing)
+        self.origins = grid(count, spacing) if origins is None else origins
         if template is None:
-            self.model = scene(character, count, False, self.origins, friction, "cpu")
+            self.model = scene(character, count, False, self.origins, friction, "cpu", ground)
             self.solver = newton.solvers.SolverMuJoCo(self.model, use_mujoco_cpu=True, separate_worlds=False,
                                                       **(solver_options or {}))
             self.mj_model, self.mj_data = nwa.mujoco_cpu_handles(self.solver)
@@ -180,17 +183,21 @@ class MujocoCpuBackend:
 
     def __init__(self, character: newton.ModelBuilder, count: int, *, coords: int, dofs: int, bodies: int,
                  substeps: int, dt: float, shard_size: int, spacing: float, friction: float, threads: int,
-                 solver_options: dict):
+                 solver_options: dict, ground: GroundField | None = None, origins: np.ndarray | None = None):
+        """``origins`` [count, 3]: every character's env origin (default: each shard's own grid); shards of one
+        size share one model, so every shard holds the same ``ground``."""
         self.substeps, self.dt = substeps, dt
         sizes = [min(shard_size, count - start) for start in range(0, count, shard_size)]
+        starts = np.cumsum([0] + sizes)
         built: dict[int, Shard] = {}
         self.shards: list[Shard] = []
-        for n in sizes:
+        for n, start in zip(sizes, starts):
             shard = Shard(character, n, spacing, friction, coords, dofs, bodies, template=built.get(n),
-                          solver_options=solver_options)
+                          solver_options=solver_options, ground=ground,
+                          origins=None if origins is None else origins[start : start + n])
             built.setdefault(n, shard)
             self.shards.append(shard)
-        self.shard_start = np.cumsum([0] + sizes)
+        self.shard_start = starts
         self.pool = ThreadPoolExecutor(threads) if threads > 1 and len(sizes) > 1 else None
         self.origins = torch.cat([s.origins_t for s in self.shards])
 

@@ -12,7 +12,7 @@ import warp as wp
 
 import newton
 from mimic.envs.sim import newton_adapter as nwa
-from mimic.envs.sim.backend import BackendState
+from mimic.envs.sim.backend import BackendState, GroundField
 from mimic.envs.sim.scene import local_body_of_mj_body, scene
 from mimic.motion.skeleton import ROOT_COORDS
 
@@ -44,10 +44,14 @@ class MujocoWarpBackend:
 
     def __init__(self, character: newton.ModelBuilder, count: int, *, coords: int, dofs: int, bodies: int,
                  substeps: int, dt: float, device: str, graph: bool, njmax: int, nconmax: int,
-                 friction: float, solver_options: dict):
+                 friction: float, solver_options: dict, ground: GroundField | None = None,
+                 origins: np.ndarray | None = None):
+        """``origins`` [count, 3]: where each world's character lives (default: the world origin); ``ground``: a
+        heightfield all worlds share instead of the plane."""
         self.count, self.coords, self.dofs, self.bodies = count, coords, dofs, bodies
         self.substeps, self.dt = substeps, dt
-        self.model = scene(character, count, True, np.zeros((count, 3)), friction, device)
+        self.model = scene(character, count, True, np.zeros((count, 3)) if origins is None else origins, friction,
+                           device, ground)
         self.solver = newton.solvers.SolverMuJoCo(self.model, njmax=njmax, nconmax=nconmax, **solver_options)
         self.states = (self.model.state(), self.model.state())
         self.control = self.model.control()
@@ -63,6 +67,9 @@ class MujocoWarpBackend:
         _, local = local_body_of_mj_body(self.solver, bodies)
         self.geom_body = wp.array(local[nwa.mujoco_model(self.solver).geom_bodyid], dtype=int, device=device)
         self.world_mask = torch.zeros(count + 1, dtype=torch.bool, device=self.joint_q.device)
+        # Env origins away from the world origin (a terrain places each env on its strip); None: all at the origin.
+        self.origins = None if origins is None or not np.any(origins) else \
+            torch.as_tensor(origins, dtype=torch.float32, device=self.joint_q.device)
         self.graph = None
         if graph:
             # Warp 1.19 captures and replays graphs on CPU too (there ~15x faster than eager MuJoCo-Warp, and
@@ -103,12 +110,19 @@ class MujocoWarpBackend:
             self._simulate()
 
     def read_state(self) -> BackendState:
-        # Every world sits at the origin: world and env-local positions agree.
-        return BackendState(self.joint_q, self.joint_qd, self.body_q[..., :3], self.body_q[..., 3:], self.body_qd)
+        if self.origins is None:  # every env at its world's origin: world and env-local positions agree
+            return BackendState(self.joint_q, self.joint_qd, self.body_q[..., :3], self.body_q[..., 3:],
+                                self.body_qd)
+        return BackendState(torch.cat([self.joint_q[:, :3] - self.origins, self.joint_q[:, 3:]], dim=1),
+                            self.joint_qd, self.body_q[..., :3] - self.origins[:, None], self.body_q[..., 3:],
+                            self.body_qd)
 
     def write_state(self, env_ids: torch.Tensor, joint_q: torch.Tensor, joint_qd: torch.Tensor) -> None:
         env_ids = env_ids.to(self.joint_q.device)
         s0 = self.states[0]
+        if self.origins is not None:
+            joint_q = joint_q.to(self.joint_q).clone()
+            joint_q[:, :3] += self.origins[env_ids]
         self.joint_q[env_ids] = joint_q.to(self.joint_q)
         self.joint_qd[env_ids] = joint_qd.to(self.joint_qd)
         self.world_mask.zero_()

@@ -9,6 +9,7 @@ import torch
 import warp as wp
 
 import newton
+from mimic.envs.sim.backend import GroundField
 from mimic.envs.sim.newton_adapter import newton_body_of_mujoco_body
 from mimic.motion.skeleton import ROOT_DOFS
 
@@ -41,12 +42,33 @@ def character_builder(mjcf_path: str, kp, kd, torque_limit, friction: float, arm
     return builder
 
 
+def add_ground_field(builder: newton.ModelBuilder, field: GroundField, friction: float) -> None:
+    """``field`` as a static heightfield shape of the current world, with the ground plane lowered to its floor.
+
+    Its contact gap is 0: MuJoCo collides a geom with every prism of the field within the pair's gap, keeps at most
+    50 contacts per pair (mjMAXCONPAIR) whichever they are, and with Newton's default gap (0.1 m per shape) a foot
+    over 5 cm cells already has more, so the touching prisms were dropped and characters sank through."""
+    rows, cols = field.heights.shape
+    hx, hy = 0.5 * (cols - 1) * field.cell, 0.5 * (rows - 1) * field.cell
+    low, high = float(field.heights.min()), float(field.heights.max())
+    surface = newton.Heightfield(data=field.heights, nrow=rows, ncol=cols, hx=hx, hy=hy, min_z=low,
+                                 max_z=max(high, low + 1e-3))
+    centre = (field.origin[0] + hx, field.origin[1] + hy, 0.0)
+    builder.add_ground_plane(height=field.floor, cfg=newton.ModelBuilder.ShapeConfig(mu=friction))
+    builder.add_shape_heightfield(xform=wp.transform(centre, wp.quat_identity()), heightfield=surface,
+                                  cfg=newton.ModelBuilder.ShapeConfig(mu=friction, gap=0.0), label="terrain")
+
+
 def scene(character: newton.ModelBuilder, copies: int, separate_worlds: bool, origins: np.ndarray,
-          friction: float, device: str) -> newton.Model:
-    """A ground plane and ``copies`` of ``character`` with their roots at ``origins`` [copies, 3]."""
+          friction: float, device: str, ground: GroundField | None = None) -> newton.Model:
+    """The ground (a plane at z = 0, or ``ground``'s heightfield over a plane at its floor) and ``copies`` of
+    ``character`` with their roots at ``origins`` [copies, 3]."""
     builder = newton.ModelBuilder()
     newton.solvers.SolverMuJoCo.register_custom_attributes(builder)
-    builder.add_ground_plane(cfg=newton.ModelBuilder.ShapeConfig(mu=friction))
+    if ground is None:
+        builder.add_ground_plane(cfg=newton.ModelBuilder.ShapeConfig(mu=friction))
+    else:
+        add_ground_field(builder, ground, friction)
     xforms = [wp.transform(tuple(float(x) for x in o), wp.quat_identity()) for o in origins]
     builder.replicate(character, copies, separate_worlds=separate_worlds, xforms=xforms)
     return builder.finalize(device=device)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from mimic.envs.sim.backend import SimBackend
+from mimic.envs.sim.backend import GroundField, SimBackend
 from mimic.envs.sim.mujoco_cpu import MujocoCpuBackend
 from mimic.envs.sim.mujoco_warp import MujocoWarpBackend
 from mimic.envs.sim.native_log import init_warp
@@ -29,7 +29,11 @@ class Simulator:
                  substeps: int = 8, kp, kd, torque_limit, layout: str = "auto", shard_size: int = 32,
                  env_spacing: float = 3.0, contact_bodies: list[int] | None = None, friction: float = 0.9,
                  graph: bool = True, threads: int = 1, njmax: int = 200, nconmax: int = 100, armature=None,
-                 iterations: int | None = None, ls_iterations: int | None = None):
+                 iterations: int | None = None, ls_iterations: int | None = None,
+                 ground: GroundField | None = None, env_origins: np.ndarray | None = None):
+        """``ground``: a heightfield to stand on instead of the plane at z = 0; ``env_origins`` [num_envs, 3]: where
+        each env's origin lies in its world (positions cross this class env-local either way; default: a grid
+        ``env_spacing`` apart in the one-world layout, the world origin in the worlds layout)."""
         init_warp()
         self.device = torch.device(device)
         if layout == "auto":
@@ -57,7 +61,10 @@ class Simulator:
         solver_options = {k: v for k, v in (("iterations", iterations), ("ls_iterations", ls_iterations))
                           if v is not None}
         common = dict(coords=self.num_coords, dofs=self.num_dofs, bodies=self.num_bodies, substeps=substeps,
-                      dt=sim_dt, friction=friction, solver_options=solver_options)
+                      dt=sim_dt, friction=friction, solver_options=solver_options, ground=ground,
+                      origins=None if env_origins is None else np.asarray(env_origins, dtype=np.float64))
+        if env_origins is not None and common["origins"].shape != (num_envs, 3):
+            raise ValueError(f"env_origins has shape {common['origins'].shape}, expected ({num_envs}, 3)")
         self.backend: SimBackend
         if layout == "one_world":
             self.backend = MujocoCpuBackend(character, num_envs, shard_size=shard_size, spacing=env_spacing,

@@ -9,14 +9,16 @@ from mimic.config import EnvCfg, TaskCfg
 from mimic.envs.tasks.base import Task
 from mimic.envs.tasks.heading import HeadingTask
 from mimic.envs.tasks.strike import StrikeTask
+from mimic.envs.tasks.traverse import TraverseTask
 
-# name -> constructor(task config, character, env config, motion library)
-TASKS: dict[str, Callable[..., Task]] = {"heading": HeadingTask.from_config, "strike": StrikeTask.from_config}
+# name -> constructor(task config, character, env config, motion library, terrain=the env's terrain or None)
+TASKS: dict[str, Callable[..., Task]] = {"heading": HeadingTask.from_config, "strike": StrikeTask.from_config,
+                                         "traverse": TraverseTask.from_config}
 
 
-def make_task(cfg: TaskCfg, character, env_cfg: EnvCfg, library=None) -> Task | None:
+def make_task(cfg: TaskCfg, character, env_cfg: EnvCfg, library=None, terrain=None) -> Task | None:
     if cfg.name == "none":
         return None
     if cfg.name not in TASKS:
         raise ValueError(f"task.name: unknown task '{cfg.name}' (known: {sorted(['none', *TASKS])})")
-    return TASKS[cfg.name](cfg, character, env_cfg, library)
+    return TASKS[cfg.name](cfg, character, env_cfg, library, terrain=terrain)

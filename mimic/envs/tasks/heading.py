@@ -124,10 +124,12 @@ class HeadingTask:
         self.history_step = torch.zeros((), dtype=torch.long, device=self.device)
 
     @classmethod
-    def from_config(cls, cfg: HeadingTaskCfg, character, env_cfg: EnvCfg, library=None) -> "HeadingTask":
+    def from_config(cls, cfg: HeadingTaskCfg, character, env_cfg: EnvCfg, library=None,
+                    terrain=None) -> "HeadingTask":
         """From ``conf/task/heading.yaml`` and the env's num_envs, device and policy_hz. With ``speed_reference:
         clip`` the speeds are fractions of the skill's clips' mean ground speed (``library.mean_planar_speed``,
-        averaged over its clips), so a T-Rex (0.7 m/s) is not asked to walk at 1 m/s."""
+        averaged over its clips), so a T-Rex (0.7 m/s) is not asked to walk at 1 m/s. The goals do not depend
+        on the ``terrain``."""
         speed_unit = 1.0
         if cfg.speed_reference == "clip":
             if library is None:

@@ -73,9 +73,11 @@ class StrikeTask:
         self.closest = torch.full((num_envs,), float("inf"), device=self.device)  # m, this episode
 
     @classmethod
-    def from_config(cls, cfg: StrikeTaskCfg, character, env_cfg: EnvCfg, library=None) -> "StrikeTask":
+    def from_config(cls, cfg: StrikeTaskCfg, character, env_cfg: EnvCfg, library=None,
+                    terrain=None) -> "StrikeTask":
         """From ``conf/task/strike.yaml``: the effector is a body name of the character; the target's centre is
-        that body's position in the skill's first clip at ``strike_time_s`` (null: its fastest moment)."""
+        that body's position in the skill's first clip at ``strike_time_s`` (null: its fastest moment). The
+        target does not depend on the ``terrain``."""
         if library is None:
             raise ValueError("task strike: the target is placed from the clip, so it needs the motion library")
         effector = character.body_index(cfg.effector)
