@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 import torch
 
-from mimic.config import TerrainCfg, compose_config, run_config, typed_section
+from mimic.config import TaskCfg, TerrainCfg, compose_config, run_config, typed_section
 from mimic.envs.factory import make_env
 from mimic.envs.heightmap import HeightmapGrid
 from mimic.envs.mimic_env import MimicEnv
+from mimic.envs.tasks import make_task
 from mimic.envs.terrain import HeightField, Terrain, build_terrain, raised
 from mimic.envs.terrain_kinds import beam_centre, check_terrain_cfg, strip
 from mimic.errors import ConfigError
@@ -286,6 +287,29 @@ def test_envs_see_different_terrain_in_the_physics():
     z = env.sim.get_state().root_pos[:, 2]
     assert float(start[0] - start[1]) == pytest.approx(0.25, abs=1e-5)
     assert float(z[0] - z[1]) == pytest.approx(0.25, abs=0.01) and float((start - z).abs().max()) < 0.2
+
+
+@pytest.mark.parametrize("task", ["none", "traverse"])
+def test_on_a_plateau_the_reward_is_the_flat_grounds(task):
+    """The same episodes on the plane and 0.4 m up on a plateau score the same imitation reward: under the paper's
+    world frames (task none) the reference is raised onto the ground under it, under the heading frames (task
+    traverse) heights are taken above the ground under each root."""
+    cfg = compose_config(f"task={task}")
+    flat = make_env(cfg, num_envs=4)
+    plateau = uniform_terrain(4, torch.full((41, 201), 0.4), spacing=0.5)
+    task_cfg = typed_section(cfg.task, TaskCfg, "task")
+    high = MimicEnv(flat.character, flat.library, cfg.reward, flat.settings, seed=0, terrain=plateau,
+                    task=make_task(task_cfg, flat.character, flat.settings, flat.library, terrain=plateau),
+                    task_weights=flat.task_weights)
+    flat.set_seed(0)
+    a, b = flat.reset(), high.reset()
+    torch.testing.assert_close(high.sim.get_state().root_pos[:, 2], flat.sim.get_state().root_pos[:, 2] + 0.4)
+    zero = torch.zeros(4, flat.action_spec.shape[-1])
+    for _ in range(2):
+        a, b = flat.step(a.set("action", zero))["next"], high.step(b.set("action", zero))["next"]
+    for term in ("end_effector", "com", "imitation"):
+        torch.testing.assert_close(b["reward_terms", term], a["reward_terms", term], atol=0.02, rtol=0)
+    assert float(a["reward_terms", "end_effector"].min()) > 0.3  # a reward a 0.4 m offset would wipe out
 
 
 def test_a_root_down_in_the_pit_ends_the_episode_under_et():
