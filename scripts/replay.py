@@ -66,11 +66,16 @@ def _render(env, sim_q, out, args, ghost_q=None, captions=None):
         captions = None
     if captions is not None:
         captions = [c or "" for c in captions]
-    result = render_video(env.character.mjcf_path, torch.stack(sim_q).cpu(), out,
+    frames = torch.stack(sim_q).cpu()
+    ground = None
+    if getattr(env, "terrain", None) is not None:  # the terrain under the episode's path, 4 m around it
+        low, high = frames[:, :2].amin(0) - 4.0, frames[:, :2].amax(0) + 4.0
+        ground = env.terrain.local_ground(0, tuple(low.tolist()), tuple(high.tolist()))
+    result = render_video(env.character.mjcf_path, frames, out,
                           fps=int(round(env.settings.policy_hz)),
                           ghost_joint_q=None if ghost_q is None else torch.stack(ghost_q).cpu(),
                           backend=args.get("backend", "auto"), gif=args.get("gif", "false").lower() == "true",
-                          captions=captions)
+                          captions=captions, ground=ground)
     print(f"wrote {result.path} ({result.frames} frames, backend {result.backend})")
     return result
 

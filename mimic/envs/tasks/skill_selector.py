@@ -107,8 +107,12 @@ class SkillSelectorTask:
         self.steps_to_switch = torch.zeros(num_envs, dtype=torch.long, device=self.device)
 
     @classmethod
-    def from_config(cls, cfg: SkillSelectorTaskCfg, character, env_cfg: EnvCfg, library=None) -> "SkillSelectorTask":
-        """From ``conf/task/skill_selector.yaml``; the skills are the motion library's clips, in the skill's order."""
+    def from_config(cls, cfg: SkillSelectorTaskCfg, character, env_cfg: EnvCfg, library=None,
+                    terrain=None) -> "SkillSelectorTask":
+        """From ``conf/task/skill_selector.yaml``; the skills are the motion library's clips, in the skill's order
+        (on flat ground: a terrain is refused)."""
+        if terrain is not None:
+            raise ValueError("task skill_selector runs on flat ground (terrain=flat)")
         if library is None:
             raise ValueError("task skill_selector: the skills are the library's clips, so it needs the motion library")
         names = tuple(name.rsplit("/", 1)[-1] for name in library.clip_names)
