@@ -6,8 +6,8 @@ step, TorchRL's bookkeeping), the PPO update and an evaluation.
 
 Each timed part is wrapped so that the device is synchronised before and after it (on CUDA a part's time is then
 its own, not the queue's); that adds a few syncs per step, so the total is a little above an unprofiled
-iteration's, which is printed too. Collection time not inside a timed part is TorchRL's collector bookkeeping
-(TensorDict copies, step_mdp, the trajectory buffer).
+iteration's, which is printed too. Collection time not inside a timed part is TorchRL's rollout bookkeeping
+(TensorDict copies, step_mdp, the episode-counter transforms, stacking the batch).
 """
 
 from __future__ import annotations
@@ -127,7 +127,7 @@ def main(argv=None) -> None:
         per = total / n
         print(f"{name:<36} {per * 1e3:14.2f} {per / wall:6.1%} {timers.calls[name] / n:10.1f}")
     rest = wall - accounted
-    print(f"{'collector bookkeeping + rest':<36} {rest * 1e3:14.2f} {rest / wall:6.1%}")
+    print(f"{'TorchRL bookkeeping + rest':<36} {rest * 1e3:14.2f} {rest / wall:6.1%}")
     print(f"evaluation ({trainer.cfg.train.eval_episodes} episodes, once) {eval_s:.2f} s = {eval_s / plain:.1f} "
           f"unprofiled iterations")
 

@@ -41,6 +41,7 @@ def train(cfg) -> float | None:
 
 
 def _train(cfg) -> float | None:
+    import copy
     import functools
     import logging
 
@@ -87,6 +88,7 @@ def _train(cfg) -> float | None:
         from mimic.envs.factory import make_env
 
         ctx = init_distributed(cfg.env.device)
+        cfg = copy.deepcopy(cfg)  # Hydra's config stays as composed
         cfg.env.device = ctx.device  # cuda:LOCAL_RANK under torchrun
         if not cfg.resume:
             run_dir = Path(ctx.broadcast_object(str(run_dir)))  # Hydra's timestamped directory may differ by rank

@@ -369,23 +369,6 @@ def test_trainer_stops_on_samples_and_wall_clock(tmp_path):
     assert out["stop_reason"] == "max_wall_seconds" and out["iteration"] == 1
 
 
-def test_episode_lengths_from_done_flags(tmp_path):
-    trainer = Trainer(toy_cfg(tmp_path), make_toy_env, progress=False)
-    trainer.episode_steps = torch.tensor([5, 0, 0, 0, 0, 0, 0, 0])
-    done = torch.zeros(8, 4, 1, dtype=torch.bool)
-    terminated = torch.zeros(8, 4, 1, dtype=torch.bool)
-    done[0, 1] = terminated[0, 1] = True  # env 0: 5 carried + 2 steps, terminated
-    done[1, 3] = True  # env 1: 4 steps, truncated
-    data = TensorDict(next=TensorDict(done=done, terminated=terminated, reward=torch.ones(8, 4, 1),
-                                      batch_size=[8, 4]), batch_size=[8, 4])
-    stats = trainer._episode_stats(data)
-    trainer.close()
-    assert stats["episodes_finished"] == 2
-    assert stats["episode_length_mean"] == pytest.approx((7 + 4) / 2)
-    assert stats["terminated_fraction"] == pytest.approx(0.5)
-    assert trainer.episode_steps.tolist() == [2, 0, 4, 4, 4, 4, 4, 4]
-
-
 def test_reward_rises_on_toy_env(tmp_path):
     cfg = toy_cfg(tmp_path, max_iterations=24, eval_every=0, checkpoint_every=0)
     cfg.env.num_envs = 32

@@ -1,15 +1,16 @@
 """The PPO training loop: collect [N, T] -> update the normaliser -> GAE -> PPO epochs -> log / eval / checkpoint.
 
 Resume is exact on CPU with a fixed seed: a checkpoint holds the networks (with the normaliser), the optimizer,
-the counters, the global RNG states, the per-env episode step counters, the collector's pending observation and,
-when the env offers them (``get_resume_state()`` / ``set_resume_state(state)``), the env's internal state and RNG.
+the counters, the global RNG states, the rollout's pending step (``mimic.algos.rollout``: the observation and the
+per-env episode counters) and, when the env offers them (``get_resume_state()`` / ``set_resume_state(state)``),
+the env's internal state and RNG.
 With all of these the iteration after a resume reproduces the one of an uninterrupted run bit for bit.
 An env without that protocol is reset on resume (training continues, but not bit-identically).
 
 Data-parallel (``torchrun``, see ``mimic.algos.distributed``): ``env.num_envs`` envs per rank, seeded
 ``seed + rank``; one iteration is ``world_size * num_envs * steps_per_env`` samples and ``samples`` counts all
 ranks. Only rank 0 logs, evaluates and writes checkpoints, which hold rank 0's state. On resume (with any world
-size) every rank loads the networks, optimizer and counters; rank 0 also restores its RNG, env and collector
+size) every rank loads the networks, optimizer and counters; rank 0 also restores its RNG, env and rollout
 state, while the other ranks start their envs from a reset with fresh RNG streams.
 
 Safety: a resumed run must have the run's own config (``mimic.config.resume_differences``: only the keys of
@@ -18,10 +19,14 @@ has already reached raises ``BudgetReached``. Checkpoints are written every ``ch
 ``checkpoint_every_s`` seconds. Training stops with ``NonFiniteError`` (nothing saved from that iteration, the last
 good checkpoint kept) when a batch, a loss or the parameters turn non-finite. Messages go to the ``mimic.train``
 logger (printed with tqdm when no logging is configured).
+
+The caller's config is left as it was: the trainer works on a copy (``trainer.cfg``), in which it resolves
+``algo.hidden_precision: auto`` to what this machine computes in.
 """
 
 from __future__ import annotations
 
+import copy
 import logging
 import math
 import os
@@ -36,8 +41,6 @@ from pathlib import Path
 import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
-from tensordict import TensorDict
-from torchrl.collectors import Collector
 from torchrl.envs import EnvBase
 from tqdm.auto import tqdm
 
@@ -55,6 +58,7 @@ from mimic.algos.evaluate import evaluate
 from mimic.algos.logger import RunLogger
 from mimic.algos.networks import OBS_KEY, build_actor_critic, hidden_layers_in_bf16
 from mimic.algos.ppo import PPOUpdater, compute_advantages, make_loss, make_optimizer
+from mimic.algos.rollout import EPISODE_RETURN_KEY, STEP_COUNT_KEY, Rollouts, finished_episodes
 from mimic.config import (
     HiddenPrecision,
     budget_reached,
@@ -101,7 +105,8 @@ class Trainer:
         """``resume``: what ``resolve_resume(cfg.resume)`` returned (and, optionally, the list of newer checkpoints
         it skipped), when the caller has loaded it already."""
         validate_config(cfg)
-        self.cfg = cfg
+        # A copy: the trainer writes resolved values into its config (and saves that one), not into the caller's.
+        cfg = self.cfg = copy.deepcopy(cfg)
         self.env_fn = env_fn
         self.ctx = ctx or SingleProcess()
         self.progress = progress and self.ctx.is_main
@@ -157,21 +162,12 @@ class Trainer:
         self.loss = make_loss(self.actor, self.critic, cfg.algo)
         self.optimizer = make_optimizer(self.actor, self.critic, cfg.algo)
         self.updater = PPOUpdater(self.actor, self.critic, self.loss, self.optimizer, cfg.algo, ctx=self.ctx)
-        self.collector = Collector(
-            self.env,
-            self.actor,
-            frames_per_batch=self.num_envs * self.steps_per_env,
-            total_frames=-1,
-            track_traj_ids=False,
-            auto_register_policy_transforms=False,
-        )
-        self._batches = iter(self.collector)
+        self.rollouts = Rollouts(self.env, self.actor, self.steps_per_env)
         self.eval_env: EnvBase | None = None
 
         self.iteration = 0
         self.samples = 0
         self.wall_time = 0.0  # training seconds of the run, across resumes
-        self.episode_steps = torch.zeros(self.num_envs, dtype=torch.long, device=self.device)
         self._stop_requested = False
         self._saved_iteration = -1
         self.last_checkpoint: Path | None = None  # newest checkpoint of this run written or resumed from
@@ -207,8 +203,7 @@ class Trainer:
             "optimizer": self.optimizer.state_dict(),
             "rng": capture_rng(),
             "config": config_to_container(self.cfg),
-            "episode_steps": self.episode_steps.clone(),
-            "collector_carrier": self.collector._carrier.to_dict(),
+            "rollout": self.rollouts.state_dict(),
             "env_state": env_state,
             "world_size": self.ctx.world_size,
         }
@@ -221,19 +216,17 @@ class Trainer:
         self.samples = int(state["samples"])
         self.wall_time = float(state["wall_time"])
         if not self.ctx.is_main:
-            # The checkpoint holds rank 0's env, collector and RNG state: this rank keeps the env it reset, with
+            # The checkpoint holds rank 0's env, rollout and RNG state: this rank keeps the env it reset, with
             # streams of its own (seeded by rank and iteration, so they differ from those of the run's start).
             seed_everything((int(self.cfg.seed) + self.ctx.rank) * 1_000_003 + self.iteration)
             return
         if state.get("env_state") is not None and callable(getattr(self.env, "set_resume_state", None)):
             self.env.set_resume_state(state["env_state"])
-            carrier = TensorDict(state["collector_carrier"], batch_size=self.env.batch_size).to(self.device)
-            self.collector._carrier.update(carrier, inplace=True)
-            self.episode_steps.copy_(state["episode_steps"].to(self.device))
+            self.rollouts.load_state_dict(state["rollout"] if "rollout" in state else _legacy_rollout_state(state))
         else:
             warnings.warn("the env has no resume state (get_resume_state/set_resume_state): episodes restart from "
                           "a reset, so this run continues but not bit-identically", RuntimeWarning, stacklevel=3)
-        # Last, so that building the modules / collector above cannot shift the streams.
+        # Last, so that building the modules / rollouts above cannot shift the streams.
         restore_rng(state["rng"])
 
     def save(self) -> Path | None:
@@ -290,36 +283,27 @@ class Trainer:
 
     # ------------------------------------------------------------------------------------------ iteration
     def _episode_stats(self, data) -> dict[str, float]:
-        """Lengths of the episodes that ended in this batch, from the done flags (per-env counters carried
-        across iterations) and the share of them that ended terminated rather than truncated."""
-        done = data["next", "done"].reshape(self.num_envs, -1)
-        terminated = data["next", "terminated"].reshape(self.num_envs, -1)
-        steps = self.episode_steps
-        length_sum = torch.zeros((), dtype=torch.long, device=self.device)
-        for k in range(done.shape[1]):
-            steps = steps + 1
-            length_sum = length_sum + (steps * done[:, k]).sum()
-            steps = torch.where(done[:, k], torch.zeros_like(steps), steps)
-        self.episode_steps = steps
+        """Mean reward per step of the batch, and of the episodes that ended in it (counted by the rollout's
+        transforms, so also those that started in an earlier batch): how many, their mean length and return, and
+        the share of them that ended terminated rather than truncated."""
+        episodes = finished_episodes(data)
+        reward = data["next", "reward"]
+        counts = [episodes[k].double() for k in ("finished", "length", "terminated", "return")]
         if self.ctx.enabled:  # statistics of all ranks' episodes
-            reward = data["next", "reward"]
-            totals = self.ctx.all_reduce(torch.stack([
-                reward.double().sum(), torch.tensor(float(reward.numel()), dtype=torch.float64, device=reward.device),
-                done.sum().double(), length_sum.double(), terminated.sum().double()]))
-            reward_sum, reward_count, finished, length_sum, terminated = totals.tolist()
-            finished = int(finished)
-            return {
-                "reward_mean": reward_sum / reward_count,
-                "episodes_finished": finished,
-                "episode_length_mean": length_sum / finished if finished else math.nan,
-                "terminated_fraction": terminated / finished if finished else math.nan,
-            }
-        finished = int(done.sum())
+            count = torch.tensor(float(reward.numel()), dtype=torch.float64, device=reward.device)
+            reward_sum, reward_count, *counts = self.ctx.all_reduce(
+                torch.stack([reward.double().sum(), count, *counts])).tolist()
+            reward_mean = reward_sum / reward_count
+        else:  # one device-to-host copy
+            reward_mean, *counts = torch.stack([reward.mean().double(), *counts]).tolist()
+        finished, length_sum, terminated, return_sum = counts
+        finished = int(finished)
         return {
-            "reward_mean": float(data["next", "reward"].mean()),
+            "reward_mean": reward_mean,
             "episodes_finished": finished,
-            "episode_length_mean": float(length_sum) / finished if finished else math.nan,
-            "terminated_fraction": float(terminated.sum()) / finished if finished else math.nan,
+            "episode_length_mean": length_sum / finished if finished else math.nan,
+            "terminated_fraction": terminated / finished if finished else math.nan,
+            "episode_return_mean": return_sum / finished if finished else math.nan,
         }
 
     def warm_up_normalizer(self) -> int:
@@ -331,9 +315,8 @@ class Trainer:
         change: with it in iteration 1 the first update had KL ~12 and clip fraction 0.88, and the reward halved.
         Returns the samples spent (counted in ``samples`` and the wall time)."""
         t0 = time.perf_counter()
-        data = next(self._batches)
+        data = self.rollouts.collect()
         self._check_batch(data)
-        self._episode_stats(data)  # keeps the per-env episode counters right
         update_normalizer(self.normalizer, data[OBS_KEY], self.ctx)
         frames = data.numel() * self.ctx.world_size
         self.samples += frames
@@ -342,12 +325,12 @@ class Trainer:
 
     def train_iteration(self) -> dict[str, float]:
         t0 = time.perf_counter()
-        data = next(self._batches)
+        data = self.rollouts.collect()
         t1 = time.perf_counter()
         self._check_batch(data)
         episodes = self._episode_stats(data)
         # The update runs under the normaliser that collected the batch, so the batch is exactly on-policy (the
-        # log-probabilities the collector stored are pi_old's); the batch's statistics enter only afterwards.
+        # log-probabilities the rollout stored are pi_old's); the batch's statistics enter only afterwards.
         compute_advantages(self.loss, data)
         losses = self.updater.update(data)
         self._check_parameters()
@@ -490,7 +473,18 @@ class Trainer:
         return " | ".join(parts)
 
     def close(self) -> None:
-        """Release the collector (it closes the training env) and the eval env."""
-        self.collector.shutdown()
+        """Close the training env (through the rollouts' wrapper of it) and the eval env."""
+        self.rollouts.close()
         if self.eval_env is not None and not self.eval_env.is_closed:
             self.eval_env.close()
+
+
+def _legacy_rollout_state(state: dict) -> dict:
+    """The rollout state of a checkpoint written before ``mimic.algos.rollout``: the TorchRL collector's pending
+    step and the trainer's per-env step counters. The returns of the episodes then in flight were not kept; they
+    count from the resume on (``episode_return_mean`` is new with that module)."""
+    carrier = dict(state["collector_carrier"])
+    steps = state["episode_steps"].reshape(-1, 1)
+    carrier[STEP_COUNT_KEY] = steps
+    carrier[EPISODE_RETURN_KEY] = torch.zeros(steps.shape, dtype=torch.float32)
+    return {"carrier": carrier}
