@@ -26,6 +26,7 @@ from mimic.motion.clip import CLIP_LAYOUTS, load_clip  # noqa: E402
 from mimic.authoring.retarget import (  # noqa: E402
     RetargetResult,
     RetargetSettings,
+    clip_joint_bodies as body_joint_map,
     load_kinematics,
     retarget_clip,
     write_clip,
@@ -33,12 +34,6 @@ from mimic.authoring.retarget import (  # noqa: E402
 from mimic.motion.rotations import quat_angle  # noqa: E402
 
 DEFAULT_OUT_DIR = ASSETS_DIR / "motions"
-
-
-def body_joint_map(character: Character) -> dict[str, str]:
-    """Clip joint -> the body its MJCF joint drives."""
-    return {clip_joint: character.body_names[character.layout.body_ids[j]]
-            for clip_joint, j in character.clip_joint_map.items()}
 
 
 def retarget_section(name: str) -> dict:

@@ -49,6 +49,7 @@ __all__ = [
     "box_sole_points",
     "sole_positions",
     "lowest_sole",
+    "rest_fk",
     "hip_center_offset",
     "leg_length",
     "scale_root_path",
@@ -59,6 +60,9 @@ __all__ = [
     "floor_offset",
     "interval_sole_heights",
     "clip_from_joint_q",
+    "clip_joint_bodies",
+    "clamp_joint_limits",
+    "put_feet_on_floor",
     "retarget_clip",
     "format_clip",
     "write_clip",
@@ -218,7 +222,8 @@ def lowest_sole(soles: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     return soles[..., 2].min(dim=-1)
 
 
-def _rest_fk(skeleton: Skeleton) -> tuple[torch.Tensor, torch.Tensor]:
+def rest_fk(skeleton: Skeleton) -> tuple[torch.Tensor, torch.Tensor]:
+    """Body positions [1, B, 3] and rotations [1, B, 4] (float64) at the zero pose, root at the origin."""
     q = torch.zeros(1, skeleton.num_coords, dtype=torch.float64)
     q[0, 6] = 1.0
     for b, t in enumerate(skeleton.joint_types):
@@ -229,13 +234,13 @@ def _rest_fk(skeleton: Skeleton) -> tuple[torch.Tensor, torch.Tensor]:
 
 def hip_center_offset(skeleton: Skeleton, hips: Sequence[str]) -> torch.Tensor:
     """[3] midpoint of the hip joints in the root frame (rest pose, so it is fixed in the root body)."""
-    pos, _ = _rest_fk(skeleton)
+    pos, _ = rest_fk(skeleton)
     return pos[0, [skeleton.body_index(h) for h in hips]].mean(0)
 
 
 def leg_length(kin: RetargetKinematics, hips: Sequence[str]) -> float:
     """Rest-pose height of the hip centre above the lowest sole point [m]."""
-    pos, body_rot = _rest_fk(kin.skeleton)
+    pos, body_rot = rest_fk(kin.skeleton)
     sole_z, _ = lowest_sole(sole_positions(pos, body_rot, kin.foot_ids, kin.sole_points))
     return float(hip_center_offset(kin.skeleton, hips)[2] - sole_z.min())
 
@@ -479,6 +484,47 @@ def clip_from_joint_q(joint_q: torch.Tensor, skeleton: Skeleton, layout: ClipLay
     )
 
 
+def clip_joint_bodies(character) -> dict[str, str]:
+    """Clip joint -> the body its MJCF joint drives, of a :class:`mimic.envs.character.Character`."""
+    return {clip_joint: character.body_names[character.layout.body_ids[j]]
+            for clip_joint, j in character.clip_joint_map.items()}
+
+
+def clamp_joint_limits(joint_q: torch.Tensor, target: RetargetKinematics, settings: RetargetSettings) -> None:
+    """Clamp, in place, the hinges of ``joint_q`` [F, C] into ``target``'s ranges and its ball rotation angles
+    below the smaller of the MJCF range and ``settings.ball_max_angle``."""
+    sk = target.skeleton
+    for b, kind in enumerate(sk.joint_types):
+        s, body = sk.coord_start[b], sk.body_names[b]
+        if kind == HINGE and body in target.hinge_range:
+            lo, hi = target.hinge_range[body]
+            joint_q[:, s] = joint_q[:, s].clamp(lo, hi)
+        elif kind == BALL:
+            caps = [c for c in (target.ball_range.get(body), settings.ball_max_angle.get(body)) if c is not None]
+            if caps:
+                cap = torch.full((joint_q.shape[0],), min(caps), dtype=joint_q.dtype)
+                joint_q[:, s : s + 4] = clamp_ball_angles(joint_q[:, s : s + 4], cap)
+
+
+def put_feet_on_floor(joint_q: torch.Tensor, contacts: torch.Tensor, frame_times: torch.Tensor, loop: bool,
+                      fps: float, target: RetargetKinematics, settings: RetargetSettings,
+                      ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Shift the root height of ``joint_q`` [F, C] (in place) so that ``target``'s soles touch the floor at the
+    ``contacts`` [F, K] and stay above it elsewhere, between frames included (:func:`floor_offset`). Returns
+    (the shift [F], the lowest sole of each foot [F, K] and of either foot between frames [F-1, S-1], both after
+    the shift)."""
+    pos, body_rot = target.skeleton.forward_kinematics(joint_q)
+    height, _ = lowest_sole(sole_positions(pos, body_rot, target.foot_ids, target.sole_points))
+    # ...and between frames, as the library interpolates them: a fast swing dips below both of its frames.
+    n_sub = int(settings.floor_substeps)
+    alphas = torch.arange(1, n_sub, dtype=torch.float64) / n_sub
+    between = interval_sole_heights(joint_q, frame_times, target, alphas).min(dim=-1).values
+    offset = floor_offset(height, contacts, frame_times, loop, settings.smooth_time * fps,
+                          between=between, alphas=alphas)
+    joint_q[:, 2] += offset
+    return offset, height + offset[:, None], between + _lerp_frames(offset, alphas)
+
+
 def retarget_clip(clip: MotionClip, source: RetargetKinematics, target: RetargetKinematics,
                   source_map: Mapping[str, str], target_map: Mapping[str, str], layout: ClipLayout,
                   settings: RetargetSettings, name: str | None = None) -> RetargetResult:
@@ -493,16 +539,7 @@ def retarget_clip(clip: MotionClip, source: RetargetKinematics, target: Retarget
     dst_q = torch.tensor(frames_joint_q(clip, target.skeleton, target_map))
     sk = target.skeleton
     # 3. joint limits.
-    for b, kind in enumerate(sk.joint_types):
-        s, body = sk.coord_start[b], sk.body_names[b]
-        if kind == HINGE and body in target.hinge_range:
-            lo, hi = target.hinge_range[body]
-            dst_q[:, s] = dst_q[:, s].clamp(lo, hi)
-        elif kind == BALL:
-            caps = [c for c in (target.ball_range.get(body), settings.ball_max_angle.get(body)) if c is not None]
-            if caps:
-                cap = torch.full((dst_q.shape[0],), min(caps), dtype=dst_q.dtype)
-                dst_q[:, s : s + 4] = clamp_ball_angles(dst_q[:, s : s + 4], cap)
+    clamp_joint_limits(dst_q, target, settings)
 
     # 2. scale the root path by the leg-length ratio.
     ratio = leg_length(target, settings.hips) / leg_length(source, settings.hips)
@@ -514,20 +551,11 @@ def retarget_clip(clip: MotionClip, source: RetargetKinematics, target: Retarget
     src_pos, src_rot = source.skeleton.forward_kinematics(src_q)
     contacts = detect_contacts(sole_positions(src_pos, src_rot, source.foot_ids, source.sole_points), times,
                                settings.contact_height, settings.contact_speed, periodic=clip.loop)
-    dst_pos, dst_rot = sk.forward_kinematics(dst_q)
-    height, _ = lowest_sole(sole_positions(dst_pos, dst_rot, target.foot_ids, target.sole_points))
-    # ...and between frames, as the library interpolates them: a fast swing dips below both of its frames.
-    n_sub = int(settings.floor_substeps)
-    alphas = torch.arange(1, n_sub, dtype=torch.float64) / n_sub
-    between = interval_sole_heights(dst_q, times, target, alphas).min(dim=-1).values
-    offset = floor_offset(height, contacts, times, clip.loop, settings.smooth_time * clip.fps,
-                          between=between, alphas=alphas)
-    dst_q[:, 2] += offset
+    offset, sole_height, between = put_feet_on_floor(dst_q, contacts, times, clip.loop, clip.fps, target, settings)
 
     out = clip_from_joint_q(dst_q, sk, layout, target_map, clip.frame_times, clip.loop, name or clip.name)
-    return RetargetResult(clip=out, joint_q=dst_q, contacts=contacts, sole_height=height + offset[:, None],
-                          sole_height_between=between + _lerp_frames(offset, alphas), height_offset=offset,
-                          leg_ratio=ratio)
+    return RetargetResult(clip=out, joint_q=dst_q, contacts=contacts, sole_height=sole_height,
+                          sole_height_between=between, height_offset=offset, leg_ratio=ratio)
 
 
 # (x, y, z) z-up -> y-up: the inverse of the loader's +90 deg about x.
