@@ -92,6 +92,8 @@ runpy.run_path({script!r}, run_name="__main__")
 '''
 
 
+# four training subprocesses (~7 s); the default suite runs the entry point in test_run_safety.py (test_cli_*)
+@pytest.mark.slow
 def test_train_entry_point_multirun_runs_four_seeded_jobs(tmp_path):
     runner = tmp_path / "run_train.py"
     runner.write_text(FAKE_FACTORY_RUNNER.format(root=str(PROJECT_ROOT),
