@@ -54,21 +54,18 @@ def action_layout(character, action_dim: int) -> list[dict]:
 def observation_layout(env, cfg) -> list[dict]:
     """The observation's slices, in order, for ``env`` built from the run config ``cfg``."""
     bodies = len(env.character.body_names)
-    per_body = {"bodies": "see 'bodies' (root first)"}
-    parts = [
-        ("phase", 1, {"description": "phase of the reference clip in [0, 1)"}),
-        ("root_height", 1, {"description": "root height above the ground (m)"}),
-        ("body_positions", 3 * bodies, {"per_body": 3, **per_body,
-                                        "description": "body origins relative to the root, heading frame (m); "
-                                                       "the root's own entry is zero"}),
-        ("body_rotations", 4 * bodies, {"per_body": 4, **per_body,
-                                        "description": "body orientations in the heading frame, quaternion "
-                                                       "(x, y, z, w) with w >= 0"}),
-        ("body_linear_velocities", 3 * bodies, {"per_body": 3, **per_body,
-                                                "description": "heading frame (m/s)"}),
-        ("body_angular_velocities", 3 * bodies, {"per_body": 3, **per_body,
-                                                 "description": "heading frame (rad/s)"}),
-    ]
+    descriptions = {
+        "phase": "phase of the reference clip in [0, 1)",
+        "root_height": "root height above the ground (m)",
+        "body_positions": "body origins relative to the root, heading frame (m); the root's own entry is zero",
+        "body_rotations": "body orientations in the heading frame, quaternion (x, y, z, w) with w >= 0",
+        "body_linear_velocities": "heading frame (m/s)",
+        "body_angular_velocities": "heading frame (rad/s)",
+    }
+    parts = []
+    for name, fixed, per_body in env.observation_parts:  # the env's own table (mimic.envs.observations)
+        details = {"per_body": per_body, "bodies": "see 'bodies' (root first)"} if per_body else {}
+        parts.append((name, fixed + per_body * bodies, {**details, "description": descriptions[name]}))
     action_dim = env.action_spec.shape[-1]
     if cfg.env.reference_action_obs:
         parts.append(("reference_action", action_dim, {

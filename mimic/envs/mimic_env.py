@@ -36,7 +36,7 @@ from mimic.envs.actions import ActionMap
 from mimic.envs.character import Character
 from mimic.envs.heightmap import HeightmapGrid
 from mimic.envs.multiclip import MultiClipReward
-from mimic.envs.observations import mimic_observation, mimic_observation_dim
+from mimic.envs.observations import MIMIC_OBSERVATION_PARTS, mimic_observation, mimic_observation_dim
 from mimic.envs.rewards import ImitationReward, task_mix
 from mimic.envs.sim import Simulator
 from mimic.envs.tasks.base import ClipSelector, Task
@@ -125,6 +125,7 @@ class MimicEnv(EnvBase):
         self.rng = torch.Generator(device=device)
         self.rng.manual_seed(seed)
 
+        self.observation_parts = MIMIC_OBSERVATION_PARTS  # the paper state's layout, for readers of the observation
         obs_dim = mimic_observation_dim(character.num_bodies) + (task.goal_dim if task is not None else 0)
         if settings.reference_action_obs:
             obs_dim += self.action_map.action_dim

@@ -15,6 +15,7 @@ from mimic.motion.state import CharacterState
 
 __all__ = [
     "mimic_observation_dim",
+    "MIMIC_OBSERVATION_PARTS",
     "mimic_observation",
     "heading_frame",
     "vectors_to_heading_frame",
@@ -57,8 +58,19 @@ def rotations_to_heading_frame(rotations: torch.Tensor, root_rot: torch.Tensor) 
     return quat_canonical(quat_mul(_per_item(heading_frame(root_rot), rotations), rotations))
 
 
+# The paper state's parts in the order mimic_observation writes them: (name, fixed entries, entries per body).
+MIMIC_OBSERVATION_PARTS = (
+    ("phase", 1, 0),
+    ("root_height", 1, 0),
+    ("body_positions", 0, 3),
+    ("body_rotations", 0, 4),
+    ("body_linear_velocities", 0, 3),
+    ("body_angular_velocities", 0, 3),
+)
+
+
 def mimic_observation_dim(num_bodies: int) -> int:
-    return 2 + 13 * num_bodies
+    return sum(fixed + per_body * num_bodies for _, fixed, per_body in MIMIC_OBSERVATION_PARTS)
 
 
 def mimic_observation(state: CharacterState, phase: torch.Tensor) -> torch.Tensor:
