@@ -241,15 +241,18 @@ def cmd_report(args) -> int:
 
 
 def slim_checkpoint(path: Path) -> bytes:
-    """The checkpoint with what replay needs (actor, config, counters), float weights as float16 (checksummed)."""
+    """What replay, export and the composite policy need (actor, critic, config, counters), float weights as float16
+    (checksummed); the optimizer state is dropped, so a slim checkpoint replays but does not resume."""
     import torch
 
     from mimic.algos.checkpoint import checkpoint_bytes, load_checkpoint
 
     state = load_checkpoint(path, map_location="cpu")
-    actor = {k: (v.half() if v.dtype == torch.float32 and v.dim() >= 2 else v) for k, v in state["actor"].items()}
+    def half(weights: dict) -> dict:
+        return {k: (v.half() if v.dtype == torch.float32 and v.dim() >= 2 else v) for k, v in weights.items()}
+
     slim = {k: state[k] for k in ("format_version", "iteration", "samples", "rng", "config") if k in state}
-    slim.update(actor=actor, critic={}, optimizer={})
+    slim.update(actor=half(state["actor"]), critic=half(state.get("critic", {})), optimizer={})
     return checkpoint_bytes(slim)
 
 
