@@ -189,6 +189,8 @@ class TrainCfg:
     max_wall_seconds: Optional[float] = spec(None, ge=0)  # stop after this much training time
     eval_every: int = spec(10, ge=0)  # iterations between evaluations (0: never)
     eval_episodes: int = spec(8, ge=1)  # evaluation envs run in parallel, one episode each
+    # evaluate in a second process while training goes on (mimic.algos.background_eval); null: on a CUDA device
+    eval_in_background: Optional[bool] = None
     checkpoint_every: int = spec(50, ge=0)  # iterations between checkpoints (0: by time only; one also at exit)
     checkpoint_every_s: Optional[float] = spec(60.0, ge=0)  # and seconds between them (0 or null: by iteration only)
     keep_checkpoints: int = spec(3, ge=0)  # newest checkpoints kept (0: all)
@@ -531,7 +533,7 @@ def validate_config(cfg) -> None:
 # The budgets are totals over the whole run (they count what earlier starts of the run already did).
 RESUME_SAFE_KEYS = (
     "train.max_iterations", "train.max_samples", "train.max_wall_seconds",  # budgets (totals, across resumes)
-    "train.eval_every", "train.eval_episodes",  # evaluation
+    "train.eval_every", "train.eval_episodes", "train.eval_in_background",  # evaluation
     "train.log_every",  # logging
     "train.checkpoint_every", "train.checkpoint_every_s", "train.keep_checkpoints",  # checkpointing
     "env.device", "env.sim_threads",  # where and on how many threads it runs, not what it learns

@@ -79,6 +79,21 @@ class RunLogger:
                 if key != "iteration":
                     self.writer.add_scalar(_tb_tag(key), float(value), global_step=step)
 
+    def amend(self, iteration: int, metrics: dict[str, float], step: int) -> None:
+        """Add ``metrics`` to the row of ``iteration`` (a result that arrived after that row was written)."""
+        rows = self._read_rows()
+        target = [r for r in rows if r.get("iteration") and int(float(r["iteration"])) == int(iteration)]
+        if not target:
+            raise ValueError(f"amend: no row of iteration {iteration} in {self.csv_path}")
+        row = {k: v for k, v in metrics.items() if v is not None}
+        target[-1].update(row)
+        self.fields.extend(k for k in row if k not in self.fields)
+        self._rewrite(rows)
+        if self.writer is not None:
+            for key, value in row.items():
+                if key != "iteration":
+                    self.writer.add_scalar(_tb_tag(key), float(value), global_step=step)
+
     def close(self) -> None:
         if self.writer is not None:
             self.writer.flush()

@@ -55,6 +55,7 @@ from mimic.algos.checkpoint import (
 )
 from mimic.algos.distributed import SingleProcess, agreed_choice, mean_over_ranks, update_normalizer
 from mimic.algos.encoders import heightmap_input
+from mimic.algos.background_eval import BackgroundEvaluator, EvaluationWorkerError
 from mimic.algos.evaluate import evaluate
 from mimic.algos.logger import RunLogger
 from mimic.algos.networks import OBS_KEY, build_actor_critic, hidden_layers_in_bf16
@@ -74,7 +75,7 @@ from mimic.errors import Aborted, BudgetReached, ConfigError, NonFiniteError
 log = logging.getLogger("mimic.train")
 EnvFn = Callable[..., EnvBase]  # env_fn(num_envs=..., eval_mode=..., seed=...) -> EnvBase
 # Metrics that depend on wall-clock time (excluded from exact-reproducibility comparisons).
-TIME_METRICS = ("wall_s", "samples_per_s", "time_collect_s", "time_update_s", "time_eval_s")
+TIME_METRICS = ("wall_s", "samples_per_s", "time_collect_s", "time_update_s", "time_eval_s", "time_eval_worker_s")
 _STOP_REASONS = (None, "max_iterations", "max_samples", "max_wall_seconds", "interrupted")
 
 
@@ -167,6 +168,10 @@ class Trainer:
         self.updater = PPOUpdater(self.actor, self.critic, self.loss, self.optimizer, cfg.algo, ctx=self.ctx)
         self.rollouts = Rollouts(self.env, self.actor, self.steps_per_env)
         self.eval_env: EnvBase | None = None
+        self.background_eval: BackgroundEvaluator | None = None
+        self._eval_due = False  # an evaluation is due and waits for the background worker to be free
+        self._eval_samples: dict[int, int] = {}  # iteration handed to the worker -> its sample count
+        self._background_failed = False
 
         self.iteration = 0
         self.samples = 0
@@ -368,6 +373,59 @@ class Trainer:
         restore_rng(rng)
         return {f"eval_{k}": v for k, v in result.items()}
 
+    def _evaluates_in_background(self) -> bool:
+        if self._background_failed:
+            return False
+        choice = self.cfg.train.get("eval_in_background")
+        return bool(self.device.type == "cuda" if choice is None else choice)
+
+    def _evaluate_in_background(self, metrics: dict, due: bool, final: bool = False) -> float | None:
+        """:meth:`_background_evaluation`; a failed worker is reported and the run goes on evaluating in process
+        (a long run should not die of its evaluation)."""
+        t_eval = time.perf_counter()
+        try:
+            return self._background_evaluation(due, final)
+        except EvaluationWorkerError as exc:
+            self._say(f"{exc}\nevaluating in this process from now on", logging.WARNING)
+            self._background_failed = True
+            self.background_eval.close()
+            self.background_eval = None
+            self._eval_samples.clear()
+            if not (due or self._eval_due or final):
+                return None
+            self._eval_due = False
+            result = self.evaluate()
+            if final and self.logger is not None:
+                self.logger.amend(self.iteration, {**result, "eval_iteration": self.iteration}, step=self.samples)
+            else:
+                metrics.update(result, eval_iteration=self.iteration)
+            return result["eval_nr"]
+        finally:
+            metrics["time_eval_s"] = time.perf_counter() - t_eval  # what training waited for
+
+    def _background_evaluation(self, due: bool, final: bool = False) -> float | None:
+        """Hand the worker the weights when an evaluation is due and it is free (``final``: wait for what is in
+        flight, run the due one and stop the worker); write each finished evaluation into the log row of the
+        iteration it measured, as an in-process evaluation would. Returns the newest NR, or None."""
+        if self.background_eval is None:
+            self._say(f"starting the evaluation process ({self.cfg.train.eval_episodes} envs) ...")
+            self.background_eval = BackgroundEvaluator(self.env_fn, self.actor, int(self.cfg.train.eval_episodes),
+                                                       int(self.cfg.seed) + 1)
+        self._eval_due |= due
+        done = []
+        if final and self._eval_due and self.background_eval.busy:
+            done += self.background_eval.wait()  # the run's last evaluation must not be skipped
+        if self._eval_due and self.background_eval.submit(self.iteration, self.actor):
+            self._eval_due = False
+            self._eval_samples[self.iteration] = self.samples
+        done += self.background_eval.finish() if final else self.background_eval.poll()
+        for iteration, result, seconds in done:
+            row = {f"eval_{k}": v for k, v in result.items()}
+            row.update(eval_iteration=iteration, time_eval_worker_s=seconds)
+            if self.logger is not None:
+                self.logger.amend(iteration, row, step=self._eval_samples.pop(iteration))
+        return done[-1][1]["nr"] if done else None
+
     # ------------------------------------------------------------------------------------------------ loop
     def _should_stop(self) -> str | None:
         """The stop reason, agreed by all ranks (a rank that stops alone would leave the others waiting)."""
@@ -413,9 +471,14 @@ class Trainer:
                 self._guarded(self.warm_up_normalizer)
             while reason is None:
                 metrics = self._guarded(self.train_iteration)
-                if t.eval_every and self.iteration % t.eval_every == 0 and self.ctx.is_main:
+                due = bool(t.eval_every) and self.iteration % t.eval_every == 0 and self.ctx.is_main
+                if self.ctx.is_main and self._evaluates_in_background() and (due or self.background_eval):
+                    nr = self._evaluate_in_background(metrics, due)
+                    last_nr = last_nr if nr is None else nr
+                elif due:
                     t_eval = time.perf_counter()
                     metrics.update(self.evaluate())
+                    metrics["eval_iteration"] = self.iteration
                     metrics["time_eval_s"] = time.perf_counter() - t_eval
                     last_nr = metrics["eval_nr"]
                 if self.logger is not None:
@@ -431,6 +494,9 @@ class Trainer:
                     self._guarded(self.save, saving=True)
                     self._last_save_clock = time.monotonic()
                 reason = self._should_stop()
+            if self.background_eval is not None and (self.background_eval.busy or self._eval_due):
+                nr = self._evaluate_in_background({}, due=False, final=True)
+                last_nr = last_nr if nr is None else nr
             if self._saved_iteration != self.iteration:
                 self._guarded(self.save, saving=True)
             self.ctx.barrier()  # the run ends on every rank once rank 0's last checkpoint is on disk
@@ -438,6 +504,8 @@ class Trainer:
             bar.close()
             if self.logger is not None:
                 self.logger.close()
+            if self.background_eval is not None:
+                self.background_eval.close()
             if previous_handler is not None:
                 signal.signal(signal.SIGINT, previous_handler)
         if reason == "interrupted":
