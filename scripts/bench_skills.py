@@ -241,19 +241,9 @@ def cmd_report(args) -> int:
 
 
 def slim_checkpoint(path: Path) -> bytes:
-    """What replay, export and the composite policy need (actor, critic, config, counters), float weights as float16
-    (checksummed); the optimizer state is dropped, so a slim checkpoint replays but does not resume."""
-    import torch
+    from mimic.algos.checkpoint import load_checkpoint, slim_checkpoint_bytes
 
-    from mimic.algos.checkpoint import checkpoint_bytes, load_checkpoint
-
-    state = load_checkpoint(path, map_location="cpu")
-    def half(weights: dict) -> dict:
-        return {k: (v.half() if v.dtype == torch.float32 and v.dim() >= 2 else v) for k, v in weights.items()}
-
-    slim = {k: state[k] for k in ("format_version", "iteration", "samples", "rng", "config") if k in state}
-    slim.update(actor=half(state["actor"]), critic=half(state.get("critic", {})), optimizer={})
-    return checkpoint_bytes(slim)
+    return slim_checkpoint_bytes(load_checkpoint(path, map_location="cpu"))
 
 
 def cmd_pack(args) -> int:

@@ -1,12 +1,13 @@
 """Replay a trained policy: deterministic episode from the clip start, NR and episode length, and an MP4 of the
 simulated character with the reference motion beside it as a ghost.
 
+    python scripts/replay.py policy=humanoid/backflip [out=replay.mp4] [seconds=10] [gif=true] [device=cpu]
     python scripts/replay.py run=outputs/2026-12-13/12-00-00 [checkpoint=FILE] [out=replay.mp4] [seconds=10]
                              [backend=auto|mujoco|matplotlib] [gif=true] [device=cpu] [switch_every=S] [--debug]
     python scripts/replay.py composite=walk_getup [root=DIR] [push=SPEED] [push_at=S] [temperature=T]
                              [selection=argmax|sample|mix] [out=composite.mp4] [seconds=10] [backend=...] [gif=true]
 
-A skill-selector run writes the requested skill on screen (``switch_every``: switch it every S seconds instead of
+``policy=`` plays a policy that ships with mimic (assets/policies/<character>/<skill>.pt). A skill-selector run writes the requested skill on screen (``switch_every``: switch it every S seconds instead of
 at the run's random times); a multi-clip run (``skill.clip_reward=max``) the clip that wins each step. A composite
 (``conf/composite/<name>.yaml`` or a yaml file; ``root`` overrides where its experts are) writes the acting expert
 and, with ``push``, shoves the character at ``push`` m/s in a random ground direction ``push_at`` seconds in (2).
@@ -23,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from mimic.cli import one_line_errors, take_debug_flag  # noqa: E402
 
 USAGE = __doc__.split("\n\n")[1]
-RUN_KEYS = {"run", "checkpoint", "out", "seconds", "backend", "gif", "device", "switch_every"}
+RUN_KEYS = {"run", "checkpoint", "policy", "out", "seconds", "backend", "gif", "device", "switch_every"}
 COMPOSITE_KEYS = {"composite", "root", "push", "push_at", "temperature", "selection", "out", "seconds", "backend",
                   "gif", "device"}
 
@@ -39,8 +40,9 @@ def parse(argv: list[str]) -> dict[str, str]:
         extra = sorted(set(args) - COMPOSITE_KEYS)
         if extra:
             raise SystemExit(f"{', '.join(extra)}: not for a composite\nusage:\n{USAGE}")
-    elif "run" not in args and "checkpoint" not in args:
-        raise SystemExit(f"replay needs run=<dir>, checkpoint=<file> or composite=<name>\nusage:\n{USAGE}")
+    elif not {"run", "checkpoint", "policy"} & set(args):
+        raise SystemExit(f"replay needs run=<dir>, checkpoint=<file>, policy=<character/skill> or composite=<name>"
+                         f"\nusage:\n{USAGE}")
     elif set(args) - RUN_KEYS:
         raise SystemExit(f"{', '.join(sorted(set(args) - RUN_KEYS))}: only for a composite\nusage:\n{USAGE}")
     return args
@@ -84,10 +86,10 @@ def main_run(args: dict[str, str]) -> dict:
     import torch
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-    from mimic.algos.policy_io import load_policy, saved_config
+    from mimic.algos.policy_io import load_policy, saved_config, shipped_policy
     from mimic.envs.factory import make_env
 
-    source = args.get("checkpoint") or args["run"]
+    source = args.get("checkpoint") or args.get("run") or shipped_policy(args["policy"])
     cfg = saved_config(source)
     cfg.env.device = args.get("device", "cpu")
     if "seconds" in args:
@@ -121,8 +123,11 @@ def main_run(args: dict[str, str]) -> dict:
     print(f"checkpoint {policy.checkpoint} (iteration {policy.iteration}, {policy.samples} samples)")
     print(f"NR {nr:.3f} | episode length {steps} / {horizon} steps ({steps / env.settings.policy_hz:.2f} s)"
           f"{' | fell' if fell else ''}")
-    run_dir = Path(args.get("run") or Path(source).parent.parent)
-    out = Path(args.get("out") or run_dir / "replay.mp4")
+    if "policy" in args and "run" not in args and "checkpoint" not in args:
+        default_out = Path(f"replay_{args['policy'].replace('/', '_')}.mp4")
+    else:
+        default_out = Path(args.get("run") or Path(source).parent.parent) / "replay.mp4"
+    out = Path(args.get("out") or default_out)
     result = _render(env, sim_q, out, args, ghost_q=ref_q, captions=captions)
     env.close()
     return {"nr": nr, "episode_length": steps, "frames": result.frames, "path": result.path}

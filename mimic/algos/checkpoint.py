@@ -167,6 +167,19 @@ def atomic_torch_save(obj: Any, path: str | os.PathLike) -> Path:
     return atomic_write_bytes(checkpoint_bytes(obj), path)
 
 
+def slim_checkpoint_bytes(state: dict) -> bytes:
+    """A checkpoint with what replay, export and the composite policy need (actor, critic, config, counters),
+    floating weights as float16, checksummed like any checkpoint; the optimizer state is dropped, so it replays
+    but does not resume. What the repository's shipped policies and the GPU's trip back hold."""
+
+    def half(weights: dict) -> dict:
+        return {k: (v.half() if v.dtype == torch.float32 and v.dim() >= 2 else v) for k, v in weights.items()}
+
+    slim = {k: state[k] for k in ("format_version", "iteration", "samples", "rng", "config") if k in state}
+    slim.update(actor=half(state["actor"]), critic=half(state.get("critic", {})), optimizer={})
+    return checkpoint_bytes(slim)
+
+
 def save_checkpoint(run_dir: str | os.PathLike, state: dict, keep: int | None = None) -> Path:
     """Write ``state`` (must hold ``iteration``) as the run's checkpoint of that iteration; keep the newest ``keep``.
 

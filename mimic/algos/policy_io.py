@@ -1,4 +1,5 @@
-"""Load a trained policy (with its observation normalizer) from a run directory or a checkpoint file."""
+"""Load a trained policy (with its observation normalizer) from a run directory, a checkpoint file or the name of a
+policy that ships with mimic (``assets/policies/<character>/<skill>.pt``, e.g. ``humanoid/backflip``)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,24 @@ from mimic.algos.checkpoint import load_checkpoint, load_latest
 from mimic.algos.encoders import heightmap_input
 from mimic.algos.networks import build_actor_critic
 from mimic.config import run_config
+
+
+# Trained policies in the repository: slim checkpoints (actor, critic, config; float16 weights) of GPU runs.
+SHIPPED_POLICIES = Path(__file__).resolve().parents[2] / "assets" / "policies"
+
+
+def shipped_policies() -> list[str]:
+    """Names (``character/skill``) of the policies that ship with mimic."""
+    return sorted(p.relative_to(SHIPPED_POLICIES).with_suffix("").as_posix() for p in SHIPPED_POLICIES.glob("*/*.pt"))
+
+
+def shipped_policy(name: str) -> Path:
+    """The checkpoint of a shipped policy ``character/skill``; an unknown name is an error that lists them."""
+    path = SHIPPED_POLICIES / f"{name.removesuffix('.pt')}.pt"
+    if name.count("/") != 1 or not path.is_file():
+        known = ", ".join(shipped_policies()) or "none"
+        raise FileNotFoundError(f"no shipped policy '{name}' (shipped: {known}); names are character/skill")
+    return path
 
 
 @dataclass
