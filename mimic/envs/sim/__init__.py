@@ -10,7 +10,9 @@ state, write the state of a subset, ground contacts):
 * ``mujoco_warp.py`` (layout ``"worlds"``, GPU; also runs on CPU): replicated MuJoCo-Warp worlds, the substep
   loop captured once in a CUDA graph.
 
-``scene.py`` builds the Newton models both use; ``newton_adapter.py`` holds every call into Newton's private API
+``scene.py`` builds the Newton models both use; ``ball.py`` adds a ball to every env for tasks that throw one
+(a free sphere that collides with the ground only; each copy's coordinates are the character's, then the
+ball's); ``newton_adapter.py`` holds every call into Newton's private API
 (checked by tests/test_newton_contract.py); ``native_log.py`` routes Warp's and MuJoCo's output to the
 ``mimic.native`` logger; ``simulator.py`` is the :class:`Simulator` the env uses. Elsewhere in mimic, ``mujoco``
 is only a model reader (``motion/skeleton.py`` parses the MJCF, the clip tools read it) and a renderer

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import NamedTuple, Protocol, runtime_checkable
 
+import numpy as np
 import torch
 
 
@@ -40,3 +41,17 @@ class SimBackend(Protocol):
 
     def ground_contacts(self) -> torch.Tensor:
         """[N, B] bool: the body touched the ground in the last substep."""
+
+    def gravity(self) -> np.ndarray:
+        """[3] m/s^2."""
+
+    # Only for a backend built with a ball (ball.py: the last body of every env's copy).
+    def read_ball(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """([N, 3] env-local centre, [N, 3] linear velocity) of every env's ball."""
+
+    def write_ball(self, mask: torch.Tensor, pos: torch.Tensor, vel: torch.Tensor) -> None:
+        """Set the balls where ``mask`` [N] is true to ``pos`` [N, 3] (env-local), ``vel`` [N, 3], not spinning;
+        leave everything else untouched."""
+
+    def ball_ground_contacts(self) -> torch.Tensor:
+        """[N] bool: the ball touched the ground in the last substep."""

@@ -28,6 +28,7 @@ import warp as wp
 import newton
 from mimic.envs.sim import newton_adapter as nwa
 from mimic.envs.sim.backend import BackendState
+from mimic.envs.sim.ball import CopyLayout, ball_coordinates, copy_views
 from mimic.envs.sim.scene import grid, local_body_of_mj_body, scene
 from mimic.motion.rotations import quat_normalize, quat_rotate, quat_to_rotvec
 from mimic.motion.joint_layout import ROOT_COORDS
@@ -78,10 +79,13 @@ class CtrlMap:
 class Shard:
     """Up to ``shard_size`` characters in one MuJoCo C world, built through Newton."""
 
-    def __init__(self, character, count, spacing, friction, coords, dofs, bodies,
+    def __init__(self, character, count, spacing, friction, layout: CopyLayout,
                  template: Shard | None = None, solver_options: dict | None = None):
-        """``template``: a freshly built shard of the same ``count`` whose model is shared (never stepped yet)."""
+        """``character``: the builder of one env's copy (the character, and the ball if ``layout.ball``);
+        ``template``: a freshly built shard of the same ``count`` whose model is shared (never stepped yet)."""
+        coords, dofs, bodies = layout.coords, layout.dofs, layout.bodies
         self.count, self.coords, self.dofs, self.bodies = count, coords, dofs, bodies
+        copy_q, copy_qd, copy_b = layout.copy_coords, layout.copy_dofs, layout.copy_bodies
         self.origins = grid(count, spacing)
         if template is None:
             self.model = scene(character, count, False, self.origins, friction, "cpu")
@@ -101,29 +105,34 @@ class Shard:
             self.mj_data = copy.copy(template.mj_data)  # MjData's copy is a deep copy (mj_copyData)
         self.state, self.control = self.model.state(), self.model.control()
         newton.eval_fk(self.model, self.model.joint_q, self.model.joint_qd, self.state)
-        # Zero-copy torch views of the Newton arrays (CPU: same memory).
-        self.joint_q = wp.to_torch(self.state.joint_q).view(count, coords)
-        self.joint_qd = wp.to_torch(self.state.joint_qd).view(count, dofs)
-        self.body_q = wp.to_torch(self.state.body_q).view(count, bodies, 7)
-        self.body_qd = wp.to_torch(self.state.body_qd).view(count, bodies, 6)
-        self.target_q = wp.to_torch(self.control.joint_target_q).view(count, coords)
+        # Zero-copy torch views of the Newton arrays (CPU: same memory): per copy, the character's part, then the
+        # ball's.
+        self.views = copy_views(self.state, count, layout)
+        self.joint_q, self.joint_qd, self.body_q, self.body_qd = self.views[:4]
+        self.ball_body_q, self.ball_body_qd = self.views.ball_body_q, self.views.ball_body_qd
+        self.target_q = wp.to_torch(self.control.joint_target_q).view(count, copy_q)
         self.origins_t = torch.as_tensor(self.origins, dtype=torch.float32)
-        # MuJoCo qpos/qvel addresses of each character (Newton keeps its joint order, so they are contiguous).
+        # MuJoCo qpos/qvel addresses of each copy (Newton keeps its joint order, so they are contiguous): the
+        # character's rows, then the ball's.
         q_start, qd_start = nwa.mujoco_coord_starts(self.solver)
         joints = self.model.joint_count // count
-        self.qpos_rows = np.stack([np.arange(q_start[c * joints], q_start[c * joints] + coords) for c in range(count)])
-        self.qvel_rows = np.stack([np.arange(qd_start[c * joints], qd_start[c * joints] + dofs) for c in range(count)])
-        assert self.qpos_rows[-1, -1] == self.mj_model.nq - 1 and self.qvel_rows[-1, -1] == self.mj_model.nv - 1
-        char, local = local_body_of_mj_body(self.solver, bodies)
+        qpos_rows = np.stack([np.arange(q_start[c * joints], q_start[c * joints] + copy_q) for c in range(count)])
+        qvel_rows = np.stack([np.arange(qd_start[c * joints], qd_start[c * joints] + copy_qd) for c in range(count)])
+        assert qpos_rows[-1, -1] == self.mj_model.nq - 1 and qvel_rows[-1, -1] == self.mj_model.nv - 1
+        self.qpos_rows, self.qvel_rows = qpos_rows[:, :coords], qvel_rows[:, :dofs]
+        self.ball_qpos_rows, self.ball_qvel_rows = qpos_rows[:, coords:], qvel_rows[:, dofs:]
+        char, local = local_body_of_mj_body(self.solver, copy_b)
         self.geom_char = char[self.mj_model.geom_bodyid]
         self.geom_body = local[self.mj_model.geom_bodyid]
-        self.contact = torch.zeros(count, bodies, dtype=torch.bool)
-        self.ctrl_map = CtrlMap(self.solver, self.model, count, coords)
+        self.copy_contact = torch.zeros(count, copy_b, dtype=torch.bool)  # the ball's column last
+        self.contact = self.copy_contact[:, :bodies]
+        self.ctrl_map = CtrlMap(self.solver, self.model, count, copy_q)
+        self.articulations = self.model.articulation_count // count  # per copy: the character (and the ball)
         self.ctrl = torch.from_numpy(self.mj_data.ctrl).view(count, -1)  # MuJoCo's own buffer (float64)
 
     def set_targets(self, targets: torch.Tensor, ctrl: torch.Tensor) -> None:
         """targets [n, coords - 7]; ctrl [n, actuators per character], their MuJoCo form (see CtrlMap)."""
-        self.target_q[:, ROOT_COORDS:] = targets
+        self.target_q[:, ROOT_COORDS:self.coords] = targets
         self.ctrl.copy_(ctrl)
 
     def physics(self, substeps: int, dt: float) -> None:
@@ -142,7 +151,7 @@ class Shard:
 
     def read_contacts(self) -> None:
         # d.contact holds the contacts MuJoCo used for the last substep.
-        self.contact.zero_()
+        self.copy_contact.zero_()
         n = self.mj_data.ncon
         if n == 0:
             return
@@ -153,7 +162,7 @@ class Shard:
         # also reports candidates within Newton's contact gap; only those with dist < includemargin act.
         on_ground = ((body0 < 0) ^ (body1 < 0)) & (contact.dist[:n] < contact.includemargin[:n])
         g = np.where(body0 < 0, geom[:, 1], geom[:, 0])[on_ground]
-        self.contact[torch.from_numpy(self.geom_char[g]), torch.from_numpy(self.geom_body[g])] = True
+        self.copy_contact[torch.from_numpy(self.geom_char[g]), torch.from_numpy(self.geom_body[g])] = True
 
     def reset(self, local: torch.Tensor, joint_q: torch.Tensor, joint_qd: torch.Tensor) -> None:
         q = joint_q.to(torch.float32).clone()
@@ -169,24 +178,35 @@ class Shard:
         # Warm-start and accelerations are per DoF: clearing them only for these characters is exact.
         self.mj_data.qacc_warmstart[rows_v] = 0.0
         self.mj_data.qacc[rows_v] = 0.0
-        mask = torch.zeros(self.count, dtype=torch.bool)
+        mask = torch.zeros(self.count, self.articulations, dtype=torch.bool)
         mask[local] = True
-        newton.eval_fk(self.model, self.state.joint_q, self.state.joint_qd, self.state, mask=wp.from_torch(mask))
+        newton.eval_fk(self.model, self.state.joint_q, self.state.joint_qd, self.state,
+                       mask=wp.from_torch(mask.view(-1)))
         self.contact[local] = False
+
+    def write_ball(self, local: torch.Tensor, pos: torch.Tensor, vel: torch.Tensor) -> None:
+        """Put the balls of characters ``local`` [k] at ``pos`` [k, 3] (shard-local) moving at ``vel`` [k, 3],
+        not spinning, in MuJoCo and in the Newton state; their warm-start is cleared."""
+        q, qd = ball_coordinates(pos.double() + self.origins_t[local].double(), vel, torch.float64)
+        rows_q, rows_v = self.ball_qpos_rows[local.numpy()], self.ball_qvel_rows[local.numpy()]
+        self.mj_data.qpos[rows_q.ravel()] = q[:, [0, 1, 2, 6, 3, 4, 5]].numpy().ravel()  # MuJoCo: wxyz
+        self.mj_data.qvel[rows_v.ravel()] = qd.numpy().ravel()  # MuJoCo: linear (world), angular (local)
+        self.mj_data.qacc_warmstart[rows_v.ravel()] = 0.0
+        for view, value in self.views.ball_rows(q, qd):
+            view[local] = value.to(view.dtype)
 
 
 class MujocoCpuBackend:
     """N characters in shards of at most ``shard_size``; see the module docstring."""
 
-    def __init__(self, character: newton.ModelBuilder, count: int, *, coords: int, dofs: int, bodies: int,
-                 substeps: int, dt: float, shard_size: int, spacing: float, friction: float, threads: int,
-                 solver_options: dict):
+    def __init__(self, character: newton.ModelBuilder, count: int, *, layout: CopyLayout, substeps: int, dt: float,
+                 shard_size: int, spacing: float, friction: float, threads: int, solver_options: dict):
         self.substeps, self.dt = substeps, dt
         sizes = [min(shard_size, count - start) for start in range(0, count, shard_size)]
         built: dict[int, Shard] = {}
         self.shards: list[Shard] = []
         for n in sizes:
-            shard = Shard(character, n, spacing, friction, coords, dofs, bodies, template=built.get(n),
+            shard = Shard(character, n, spacing, friction, layout, template=built.get(n),
                           solver_options=solver_options)
             built.setdefault(n, shard)
             self.shards.append(shard)
@@ -230,3 +250,26 @@ class MujocoCpuBackend:
 
     def ground_contacts(self) -> torch.Tensor:
         return self._batched("contact")
+
+    def gravity(self) -> np.ndarray:
+        return self.shards[0].model.gravity.numpy()[0]
+
+    # ---------------------------------------------------------------- the ball (ball.py), when there is one
+    def read_ball(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """([N, 3] env-local position, [N, 3] linear velocity) of every env's ball."""
+        body_q, body_qd = self._batched("ball_body_q"), self._batched("ball_body_qd")
+        return body_q[:, :3] - self.origins, body_qd[:, :3]
+
+    def write_ball(self, mask: torch.Tensor, pos: torch.Tensor, vel: torch.Tensor) -> None:
+        """Balls of the envs where ``mask`` [N] is set to ``pos`` [N, 3] (env-local), ``vel`` [N, 3]; see
+        :meth:`Shard.write_ball`."""
+        mask = mask.cpu()
+        for shard, start in zip(self.shards, self.shard_start):
+            rows = slice(int(start), int(start) + shard.count)
+            local = mask[rows].nonzero().squeeze(-1)
+            if local.numel():
+                shard.write_ball(local, pos[rows][local].cpu(), vel[rows][local].cpu())
+
+    def ball_ground_contacts(self) -> torch.Tensor:
+        """[N] bool: the ball touched the ground in the last substep."""
+        return torch.cat([s.copy_contact[:, s.bodies] for s in self.shards])

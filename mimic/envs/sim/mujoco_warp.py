@@ -13,6 +13,7 @@ import warp as wp
 import newton
 from mimic.envs.sim import newton_adapter as nwa
 from mimic.envs.sim.backend import BackendState
+from mimic.envs.sim.ball import CopyLayout, ball_coordinates, copy_views
 from mimic.envs.sim.scene import local_body_of_mj_body, scene
 from mimic.motion.joint_layout import ROOT_COORDS
 
@@ -40,12 +41,14 @@ def _ground_contact_kernel(
 
 
 class MujocoWarpBackend:
-    """N separate MuJoCo-Warp worlds, one character each, the substep loop captured in a Warp graph."""
+    """N separate MuJoCo-Warp worlds, one character (and its ball) each, the substep loop captured in a Warp
+    graph."""
 
-    def __init__(self, character: newton.ModelBuilder, count: int, *, coords: int, dofs: int, bodies: int,
-                 substeps: int, dt: float, device: str, graph: bool, njmax: int, nconmax: int,
-                 friction: float, solver_options: dict):
+    def __init__(self, character: newton.ModelBuilder, count: int, *, layout: CopyLayout, substeps: int, dt: float,
+                 device: str, graph: bool, njmax: int, nconmax: int, friction: float, solver_options: dict):
+        coords, dofs, bodies = layout.coords, layout.dofs, layout.bodies
         self.count, self.coords, self.dofs, self.bodies = count, coords, dofs, bodies
+        copy_b = layout.copy_bodies
         self.substeps, self.dt = substeps, dt
         self.model = scene(character, count, True, np.zeros((count, 3)), friction, device)
         self.solver = newton.solvers.SolverMuJoCo(self.model, njmax=njmax, nconmax=nconmax, **solver_options)
@@ -53,16 +56,19 @@ class MujocoWarpBackend:
         self.control = self.model.control()
         s0 = self.states[0]
         newton.eval_fk(self.model, self.model.joint_q, self.model.joint_qd, s0)
-        self.joint_q = wp.to_torch(s0.joint_q).view(count, coords)
-        self.joint_qd = wp.to_torch(s0.joint_qd).view(count, dofs)
-        self.body_q = wp.to_torch(s0.body_q).view(count, bodies, 7)
-        self.body_qd = wp.to_torch(s0.body_qd).view(count, bodies, 6)
-        self.target_q = wp.to_torch(self.control.joint_target_q).view(count, coords)
-        self.contact_wp = wp.zeros((count, bodies), dtype=wp.bool, device=device)
-        self.contact = wp.to_torch(self.contact_wp)
-        _, local = local_body_of_mj_body(self.solver, bodies)
+        # Per world: the character's part, then the ball's (ball.py).
+        self.views = copy_views(s0, count, layout)
+        self.joint_q, self.joint_qd, self.body_q, self.body_qd = self.views[:4]
+        self.target_q = wp.to_torch(self.control.joint_target_q).view(count, layout.copy_coords)
+        self.copy_contact_wp = wp.zeros((count, copy_b), dtype=wp.bool, device=device)
+        self.copy_contact = wp.to_torch(self.copy_contact_wp)
+        self.contact = self.copy_contact[:, :bodies]
+        _, local = local_body_of_mj_body(self.solver, copy_b)
         self.geom_body = wp.array(local[nwa.mujoco_model(self.solver).geom_bodyid], dtype=int, device=device)
         self.world_mask = torch.zeros(count + 1, dtype=torch.bool, device=self.joint_q.device)
+        # Newton's FK takes a mask of articulations: a world's character (and its ball).
+        self.articulation_mask = torch.zeros(count, self.model.articulation_count // count, dtype=torch.bool,
+                                             device=self.joint_q.device)
         self.graph = None
         if graph:
             # Warp 1.19 captures and replays graphs on CPU too (there ~15x faster than eager MuJoCo-Warp, and
@@ -86,15 +92,15 @@ class MujocoWarpBackend:
         if self.substeps % 2:  # keep the result in states[0], whose arrays the torch views and the graph hold
             for name in ("joint_q", "joint_qd", "body_q", "body_qd"):
                 wp.copy(getattr(s[0], name), getattr(s[1], name))
-        self.contact_wp.zero_()
+        self.copy_contact_wp.zero_()
         contacts = nwa.warp_contacts(self.solver)
         wp.launch(_ground_contact_kernel, dim=contacts.capacity,
                   inputs=[contacts.count, contacts.geom, contacts.world, contacts.dist, contacts.includemargin,
                           self.geom_body],
-                  outputs=[self.contact_wp], device=self.model.device)
+                  outputs=[self.copy_contact_wp], device=self.model.device)
 
     def set_targets(self, joint_target_q: torch.Tensor) -> None:
-        self.target_q[:, ROOT_COORDS:] = joint_target_q
+        self.target_q[:, ROOT_COORDS:self.coords] = joint_target_q
 
     def step(self) -> None:
         if self.graph is not None:
@@ -114,7 +120,8 @@ class MujocoWarpBackend:
         self.world_mask.zero_()
         self.world_mask[env_ids] = True
         mask = wp.from_torch(self.world_mask)
-        newton.eval_fk(self.model, s0.joint_q, s0.joint_qd, s0, mask=mask[: self.count])
+        self.articulation_mask.copy_(self.world_mask[: self.count, None].expand_as(self.articulation_mask))
+        newton.eval_fk(self.model, s0.joint_q, s0.joint_qd, s0, mask=wp.from_torch(self.articulation_mask.view(-1)))
         # Clears MuJoCo-Warp's warm-start, ctrl and applied forces of those worlds only; the next substep copies
         # joint_q/joint_qd into qpos/qvel.
         self.solver.reset(s0, world_mask=mask, flags=newton.StateFlags.NONE)
@@ -122,3 +129,23 @@ class MujocoWarpBackend:
 
     def ground_contacts(self) -> torch.Tensor:
         return self.contact
+
+    def gravity(self) -> np.ndarray:
+        return self.model.gravity.numpy()[0]
+
+    # ---------------------------------------------------------------- the ball (ball.py), when there is one
+    def read_ball(self) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.views.ball_body_q[:, :3], self.views.ball_body_qd[:, :3]
+
+    def write_ball(self, mask: torch.Tensor, pos: torch.Tensor, vel: torch.Tensor) -> None:
+        """Masked rows of the Newton state, without a host sync: every substep copies the Newton state into
+        MuJoCo-Warp's (``SolverMuJoCo.step``), so the next one starts from them. The ball's solver warm-start is
+        kept (it only seeds the solver)."""
+        device = self.joint_q.device
+        q, qd = ball_coordinates(pos.to(device), vel.to(device))
+        mask = mask.to(device)[:, None]
+        for view, value in self.views.ball_rows(q, qd):
+            view.copy_(torch.where(mask, value, view))
+
+    def ball_ground_contacts(self) -> torch.Tensor:
+        return self.copy_contact[:, self.bodies]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import torch
 
 from mimic.envs.sim.backend import SimBackend
+from mimic.envs.sim.ball import Ball, CopyLayout, add_ball
 from mimic.envs.sim.mujoco_cpu import MujocoCpuBackend
 from mimic.envs.sim.mujoco_warp import MujocoWarpBackend
 from mimic.envs.sim.native_log import init_warp
@@ -26,6 +27,9 @@ class Simulator:
     ``skeleton`` is the character's structure as the reference uses it: its sizes are the simulator's, and the
     state's COM is computed from its masses and COMs, so that simulated and reference COM of one pose agree;
     Newton's reading of the MJCF is checked against it at construction.
+
+    ``ball``: every env also gets a ball (:mod:`mimic.envs.sim.ball`) that collides with the ground only; the
+    ``ball_*`` methods read and write it. Without one they raise.
     """
 
     def __init__(self, mjcf_path: str, num_envs: int, *, skeleton: Skeleton, device: str = "cpu",
@@ -33,7 +37,7 @@ class Simulator:
                  shard_size: int = 32, env_spacing: float = 3.0, contact_bodies: list[int] | None = None,
                  friction: float = 0.9,
                  graph: bool = True, threads: int = 1, njmax: int = 200, nconmax: int = 100, armature=None,
-                 iterations: int | None = None, ls_iterations: int | None = None):
+                 iterations: int | None = None, ls_iterations: int | None = None, ball: Ball | None = None):
         init_warp()
         self.device = torch.device(device)
         if layout == "auto":
@@ -45,6 +49,9 @@ class Simulator:
         self.layout, self.num_envs, self.sim_dt, self.substeps = layout, num_envs, sim_dt, substeps
         character = character_builder(mjcf_path, kp, kd, torque_limit, friction, armature)
         check_matches_skeleton(character, skeleton, mjcf_path)
+        self.ball = ball
+        if ball is not None:
+            add_ball(character, ball, friction)
         self.skeleton = skeleton.to(self.device)  # masses and COMs of the simulated COM: the reference's own
         self.num_bodies = skeleton.num_bodies
         self.num_coords = skeleton.num_coords
@@ -59,8 +66,9 @@ class Simulator:
         # runs until every world has converged or the cap, so on the GPU the cap is a speed knob.
         solver_options = {k: v for k, v in (("iterations", iterations), ("ls_iterations", ls_iterations))
                           if v is not None}
-        common = dict(coords=self.num_coords, dofs=self.num_dofs, bodies=self.num_bodies, substeps=substeps,
-                      dt=sim_dt, friction=friction, solver_options=solver_options)
+        copy_layout = CopyLayout(self.num_coords, self.num_dofs, self.num_bodies, ball is not None)
+        common = dict(layout=copy_layout, substeps=substeps, dt=sim_dt, friction=friction,
+                      solver_options=solver_options)
         self.backend: SimBackend
         if layout == "one_world":
             self.backend = MujocoCpuBackend(character, num_envs, shard_size=shard_size, spacing=env_spacing,
@@ -101,3 +109,30 @@ class Simulator:
         """[N, B] bool: the body touched the ground in the last substep of the last :meth:`step`."""
         contact = self.backend.ground_contacts()
         return contact if self._contact_mask is None else contact & self._contact_mask
+
+    # ---------------------------------------------------------------- the ball
+    def _need_ball(self) -> None:
+        if self.ball is None:
+            raise ValueError("this simulator has no ball (build it with ball=Ball(radius, mass))")
+
+    @property
+    def gravity(self) -> torch.Tensor:
+        """[3] m/s^2, the simulation's gravity."""
+        return torch.as_tensor(self.backend.gravity(), dtype=torch.float32, device=self.device)
+
+    def ball_state(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """([N, 3] env-local position of every env's ball centre, [N, 3] its velocity), valid until the next
+        :meth:`step`, :meth:`reset_envs` or :meth:`write_ball`."""
+        self._need_ball()
+        return self.backend.read_ball()
+
+    def write_ball(self, mask: torch.Tensor, pos: torch.Tensor, vel: torch.Tensor) -> None:
+        """Set the balls of the envs where ``mask`` [N] is true to ``pos`` [N, 3] (env-local) and ``vel`` [N, 3],
+        not spinning; other envs' balls and every character are left as they are."""
+        self._need_ball()
+        self.backend.write_ball(mask, pos, vel)
+
+    def ball_ground_contacts(self) -> torch.Tensor:
+        """[N] bool: the ball touched the ground in the last substep of the last :meth:`step`."""
+        self._need_ball()
+        return self.backend.ball_ground_contacts()
