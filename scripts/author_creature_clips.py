@@ -1,12 +1,14 @@
-"""Write the creatures' keyframed clips from their keys: assets/motions/keys/<name>.yaml -> assets/motions/<name>.txt.
+"""Write the keyframed clips from their keys: assets/motions/keys/<name>.yaml -> assets/motions/<name>.txt.
 
     python scripts/author_creature_clips.py                 # every key file
     python scripts/author_creature_clips.py trex_walk       # one clip
 
-The keys (key poses at key phases of a cycle, the speed, the feet's stance intervals) are the data a person
-edits; mimic.authoring.keyframes interpolates, mirrors and cleans them up into a looping clip in the layout of the
-character's ``clip_layout`` (conf/character/<character>.yaml), and this script checks that layout matches the MJCF's
-joint list before writing.
+The keys (key poses at key phases of a cycle or of a clip that plays once, the speed, the feet's stance
+intervals) are the data a person edits; mimic.authoring.keyframes interpolates, mirrors and cleans them up into a
+clip in the layout of the character's ``clip_layout`` (conf/character/<character>.yaml). The creatures' layouts
+are their MJCF's joint list, checked before writing; a character whose clips have a layout of their own (the
+humanoid's DeepMimic columns, y-up) gets its clip through its ``clip_joints`` map (mimic.authoring.retarget's
+writer). The humanoid's throw keys are themselves written by scripts/design_throw_keys.py.
 """
 
 from __future__ import annotations
@@ -19,9 +21,12 @@ from pathlib import Path
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(PROJECT_ROOT))  # run as a plain script from anywhere: mimic is importable from the tree
 
+import torch  # noqa: E402
+
+from mimic.authoring import retarget  # noqa: E402
+from mimic.authoring.keyframes import CreatureModel, author_clip, load_keys, write_clip  # noqa: E402
 from mimic.envs.character import load_character  # noqa: E402
 from mimic.motion.clip import CLIP_LAYOUTS  # noqa: E402
-from mimic.authoring.keyframes import CreatureModel, author_clip, load_keys, write_clip  # noqa: E402
 
 KEYS_DIR = PROJECT_ROOT / "assets" / "motions" / "keys"
 OUT_DIR = PROJECT_ROOT / "assets" / "motions"
@@ -32,15 +37,26 @@ def author(keys_path: Path, out_dir: Path) -> Path:
     character = load_character(keys.character)
     model = CreatureModel.from_mjcf(character.mjcf_path)
     layout = CLIP_LAYOUTS[character.clip_layout]
-    if layout.joint_names != model.joint_names:
+    own_layout = layout.joint_names != model.joint_names or layout.up_axis != "z"
+    if own_layout and not character.clip_joint_map:
         raise SystemExit(f"{keys.name}: clip layout '{character.clip_layout}' lists {layout.joint_names}, but "
-                         f"{character.mjcf_path} has the joints {model.joint_names}")
+                         f"{character.mjcf_path} has the joints {model.joint_names} and no clip_joints map")
     start = time.perf_counter()
     clip = author_clip(keys, model)
-    path = write_clip(out_dir / f"{keys.name}.txt", clip, model)
-    print(f"wrote {path}: {clip.joint_q.shape[0]} frames, {keys.cycle_s:g} s cycle at {keys.speed:g} m/s; "
-          f"stance feet within {100 * clip.max_stance_error:.2f} cm of their plants, lowest sole "
-          f"{100 * clip.min_sole_height:+.2f} cm ({time.perf_counter() - start:.1f} s)")
+    path = out_dir / f"{keys.name}.txt"
+    if own_layout:
+        sk = model.skeleton
+        joint_map = {clip_joint: sk.body_names[sk.layout.body_ids[j]]
+                     for clip_joint, j in character.clip_joint_map.items()}
+        times = torch.arange(clip.joint_q.shape[0], dtype=torch.float64) / keys.fps
+        retarget.write_clip(retarget.clip_from_joint_q(clip.joint_q, sk, layout, joint_map, times.numpy(),
+                                                       keys.loop, keys.name), layout, path)
+    else:
+        write_clip(path, clip, model)
+    length = f"{keys.cycle_s:g} s cycle at {keys.speed:g} m/s" if keys.loop else f"{keys.cycle_s:g} s, played once"
+    print(f"wrote {path}: {clip.joint_q.shape[0]} frames, {length}; stance feet within "
+          f"{100 * clip.max_stance_error:.2f} cm of their plants, lowest sole {100 * clip.min_sole_height:+.2f} cm "
+          f"({time.perf_counter() - start:.1f} s)")
     return path
 
 

@@ -25,8 +25,10 @@ from mimic.authoring.keyframes import (
     CreatureModel,
     KeyframeError,
     author_clip,
+    clamped_hermite,
     clip_json,
     hinge_mirror_sign,
+    interval_stance,
     load_keys,
     mirror_rotvec,
     periodic_hermite,
@@ -291,6 +293,132 @@ def test_root_moves_forward_steadily(authored):
     com_vx = state.com_vel[:, 0].numpy()  # what the environments see, across cycle boundaries
     assert abs(com_vx.mean() - keys.speed) < 0.05 * keys.speed and com_vx.std() < 0.25 * keys.speed
     assert np.all(np.diff(state.root_pos[:, 0].numpy()) > 0)
+
+
+# ----------------------------------------------------------------------------------------------- played once
+
+
+def test_clamped_hermite_is_flat_at_its_ends_and_holds_outside():
+    phases = torch.tensor([0.2, 0.5, 1.0], dtype=torch.float64)
+    values = torch.tensor([[0.0], [2.0], [1.0]], dtype=torch.float64)
+    assert torch.allclose(clamped_hermite(phases, values, phases), values)
+    eps = 1e-6
+    ends = clamped_hermite(phases, values, torch.tensor([0.2, 0.2 + eps, 1.0 - eps, 1.0], dtype=torch.float64))
+    assert abs(float(ends[1, 0] - ends[0, 0])) < 1e-9 and abs(float(ends[3, 0] - ends[2, 0])) < 1e-9
+    # The inner key's slope is Catmull-Rom's: (1 - 0) / (1.0 - 0.2).
+    around = clamped_hermite(phases, values, torch.tensor([0.5 - eps, 0.5 + eps], dtype=torch.float64))
+    assert math.isclose(float(around[1, 0] - around[0, 0]) / (2 * eps), 1.0 / 0.8, rel_tol=1e-4)
+    held = clamped_hermite(phases, values, torch.tensor([0.0, 0.1], dtype=torch.float64))
+    assert torch.equal(held, torch.zeros(2, 1, dtype=torch.float64))
+    # Two keys: the smoothstep between them.
+    two = clamped_hermite(torch.tensor([0.0, 1.0]), torch.tensor([[0.0], [1.0]]), torch.tensor([0.25]))
+    assert math.isclose(float(two), 0.15625, rel_tol=1e-6)
+
+
+def test_interval_stance_of_a_clip_played_once():
+    phases = torch.tensor([0.0, 0.1, 0.2, 0.3, 0.5, 0.6, 1.0], dtype=torch.float64)
+    on, progress, mid = interval_stance(phases, ((0.0, 0.2), (0.6, 1.0)), loop=False)
+    assert on.tolist() == [True, True, True, False, False, True, True]
+    assert torch.allclose(progress, torch.tensor([0.0, 0.0, 0.0, 0.25, 0.75, 0.0, 0.0], dtype=torch.float64))
+    assert torch.allclose(mid[on], torch.tensor([0.1, 0.1, 0.1, 0.8, 0.8], dtype=torch.float64))
+    # A looping foot: the same as stance_mask / swing_progress.
+    loop_on, loop_progress, _ = interval_stance(phases, ((0.5, 0.1),), loop=True)
+    assert torch.equal(loop_on, stance_mask(phases, (0.5, 0.1)))
+    assert torch.equal(loop_progress, swing_progress(phases, (0.5, 0.1)))
+
+
+ONCE_KEYS = """character: trex
+loop: false
+duration_s: 0.2
+fps: 30
+feet:
+  - {body: left_ankle, stance: [[0.0, 0.3], [0.7, 1.0]], lift: 0.05}
+keys:
+  - {phase: 0.0, root: {forward: 0.0}, joints: {left_hip: [0, 0, 0]}}
+  - {phase: 1.0, root: {forward: 0.3}, joints: {left_hip: [0, 20, 0]}}
+"""
+
+
+def test_a_clip_played_once_keeps_its_ends(tmp_path):
+    keys = load_keys(_write_keys(tmp_path, ONCE_KEYS))
+    assert not keys.loop and keys.speed == 0.0 and keys.feet[0].stance == ((0.0, 0.3), (0.7, 1.0))
+    model = CreatureModel.from_mjcf(ASSETS_DIR / "characters" / "trex.xml")
+    clip = author_clip(keys, model, iterations=0)
+    assert clip.joint_q.shape == (7, model.skeleton.num_coords)  # 6 frame intervals, both ends
+    assert math.isclose(float(clip.joint_q[-1, 0] - clip.joint_q[0, 0]), 0.3, abs_tol=1e-9)  # the forward key
+    sk = model.skeleton
+    hip = sk.coord_start[sk.body_index("left_hip")]
+    last = rot.quat_to_rotvec(clip.joint_q[-1, hip : hip + 4])
+    assert torch.allclose(last, torch.deg2rad(torch.tensor([0.0, 20.0, 0.0], dtype=torch.float64)))
+    path = tmp_path / "once.txt"
+    path.write_text(clip_json(clip, model))
+    loaded = load_clip(path, layout=CLIP_LAYOUTS["trex"])
+    assert not loaded.loop and loaded.num_frames == 7 and math.isclose(loaded.duration, 0.2, rel_tol=1e-12)
+
+
+def test_bad_keys_of_a_clip_played_once(tmp_path):
+    with pytest.raises(KeyframeError, match="missing field 'duration_s'"):
+        load_keys(_write_keys(tmp_path, ONCE_KEYS.replace("duration_s", "cycle_s")))
+    with pytest.raises(KeyframeError, match="unknown fields \\['speed'\\]"):
+        load_keys(_write_keys(tmp_path, ONCE_KEYS.replace("fps: 30", "fps: 30\nspeed: 1.0")))
+    with pytest.raises(KeyframeError, match="intervals must be in order"):
+        load_keys(_write_keys(tmp_path, ONCE_KEYS.replace("[[0.0, 0.3], [0.7, 1.0]]", "[[0.7, 1.0], [0.0, 0.3]]")))
+    with pytest.raises(KeyframeError, match="must be in \\[0, 1\\]"):
+        load_keys(_write_keys(tmp_path, ONCE_KEYS.replace("phase: 1.0", "phase: 1.5")))
+    mirrored = ONCE_KEYS.replace("feet:", "mirror:\n  - {joints: [hip], shift: 0.5}\nfeet:")
+    with pytest.raises(KeyframeError, match="shift must be 0"):
+        load_keys(_write_keys(tmp_path, mirrored))
+
+
+def test_two_link_ik_reaches_its_target_with_the_joint_toward_the_pole():
+    from mimic.authoring.limb_ik import limb_frame, two_link
+
+    base, target, pole = np.zeros(3), np.array([0.3, 0.1, -0.5]), np.array([1.0, 0.0, 0.0])
+    for toward_x in (True, False):
+        limb = two_link(base, target, pole, 0.42, 0.41, bend_toward_x=toward_x)
+        first = limb.frame @ np.array([0.0, 0.0, -1.0])
+        middle = base + 0.42 * first
+        # the second segment leaves the middle joint along the first's -z turned by the bend toward +-x
+        sign = 1.0 if toward_x else -1.0
+        second = limb.frame @ np.array([sign * math.sin(limb.bend), 0.0, -math.cos(limb.bend)])
+        assert np.allclose(middle + 0.41 * second, target, atol=1e-9) and limb.reach == 0.0
+        line = target / np.linalg.norm(target)
+        off_line = middle - (middle @ line) * line
+        assert off_line @ pole > 0  # the knee / elbow points toward the pole
+    far = two_link(base, np.array([0.0, 0.0, -2.0]), pole, 0.42, 0.41, bend_toward_x=False)
+    assert math.isclose(far.reach, 2.0 - 0.999 * 0.83, rel_tol=1e-9)
+    frame = limb_frame([1.0, 0.0, 0.0], [0.0, 0.0, 1.0])
+    assert np.allclose(frame @ [0, 0, -1], [1, 0, 0]) and np.allclose(frame @ [1, 0, 0], [0, 0, 1])
+    assert np.allclose(frame.T @ frame, np.eye(3)) and math.isclose(np.linalg.det(frame), 1.0)
+
+
+def test_the_throw_keys_are_what_their_script_writes():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("design_throw_keys", ASSETS_DIR.parent / "scripts" /
+                                                  "design_throw_keys.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.keys_yaml() == (KEYS_DIR / "humanoid_throw.yaml").read_text()
+
+
+@pytest.mark.slow
+def test_committed_throw_clip_matches_its_keys():
+    """assets/motions/humanoid_throw.txt is what scripts/author_creature_clips.py writes from its keys (through
+    the humanoid's y-up DeepMimic layout)."""
+    from mimic.authoring import retarget
+
+    keys = load_keys(KEYS_DIR / "humanoid_throw.yaml")
+    character = load_character("humanoid")
+    model = CreatureModel.from_mjcf(character.mjcf_path)
+    authored = author_clip(keys, model)
+    committed = load_clip(ASSETS_DIR / "motions" / "humanoid_throw.txt", layout=CLIP_LAYOUTS["humanoid3d"])
+    sk = model.skeleton
+    joint_map = {c: sk.body_names[sk.layout.body_ids[j]] for c, j in character.clip_joint_map.items()}
+    times = np.arange(authored.joint_q.shape[0]) / keys.fps
+    fresh = retarget.clip_from_joint_q(authored.joint_q, sk, CLIP_LAYOUTS["humanoid3d"], joint_map, times, False, "x")
+    assert np.abs(fresh.root_pos - committed.root_pos).max() < 1e-4
+    assert np.abs(np.abs((fresh.joint_rot * committed.joint_rot).sum(-1)) - 1.0).max() < 1e-6
 
 
 @pytest.mark.slow

@@ -1,28 +1,33 @@
-"""Authoring looping keyframed clips (the creatures' gaits): key poses at key phases -> a clip file.
+"""Authoring keyframed clips (the creatures' gaits, the humanoid's throw): key poses at key phases -> a clip file.
 
 A clip is described by :class:`ClipKeys` (read from YAML by :func:`load_keys`, see assets/motions/keys/): a cycle
-length, a forward speed, and key poses at phases in [0, 1) of the cycle. Values a person edits, all in degrees:
+length, a forward speed, and key poses at phases in [0, 1) of the cycle; or, for a clip that plays once
+(``loop: false``), its duration and key poses at phases in [0, 1] of it. Values a person edits, all in degrees:
 
 * a ball joint: its rotation vector relative to the rest pose, ``[x, y, z]`` (axis times angle). For a bend about
   one axis it is that angle: on the creatures (z-up, +x forward, +y left) ``y > 0`` pitches a child pointing
   forward nose-down and swings a leg hanging down backwards, ``x > 0`` rolls toward the right, ``z > 0`` yaws left;
 * a hinge: its angle about the MJCF axis (the creatures' pitch hinges: ``> 0`` swings the child forward);
-* the root: ``height`` and ``sway`` (lateral) offsets in metres, ``pitch``, ``roll`` and ``yaw`` in degrees.
+* the root: ``height``, ``sway`` (lateral) and ``forward`` offsets in metres, ``pitch``, ``roll`` and ``yaw`` in
+  degrees.
 
 :func:`author_clip` turns the keys into frames:
 
 1. every keyed channel is interpolated at the frame phases by a periodic cubic Hermite spline with Catmull-Rom
-   tangents (it passes through the keys and closes the loop with a continuous slope);
+   tangents (it passes through the keys and closes the loop with a continuous slope); a clip that plays once uses
+   the open spline, flat at its first and last key (:func:`clamped_hermite`);
 2. left joints are mirrored onto the right, a fraction of a cycle later (a gait: feet alternate) or in phase
    (wing beats); mirroring across the sagittal plane maps a rotation vector (x, y, z) to (-x, y, -z);
-3. the root moves forward (+x) at the steady speed;
-4. contact clean-up: per foot, a stance interval of the cycle. The leg chains (the joints from the foot up to
+3. the root moves forward (+x) at the steady speed (plus the keyed ``forward`` offset);
+4. contact clean-up: per foot, a stance interval of the cycle (a clip that plays once: one or more intervals in
+   order, none wrapping). The leg chains (the joints from the foot up to
    the first branching body) and the root height are corrected, smoothly over the cycle, so that each foot stands
    flat and still on the ground during its stance (at its keyed position at mid-stance), clears the ground by a
    ``lift`` bump during its swing, and no foot geom ever sinks below the ground. It is a small least-squares
    problem over the cycle (contact residuals weighted far above the deviation from the keys), solved by L-BFGS.
 5. the frames are sampled at ``fps`` over one cycle, plus a closing frame equal to the first moved forward by the
-   cycle's displacement, as :class:`mimic.motion.library.MotionLibrary` expects of a looping clip.
+   cycle's displacement, as :class:`mimic.motion.library.MotionLibrary` expects of a looping clip; a clip that
+   plays once is sampled at ``fps`` from its start to its end, both included.
 
 The output is the DeepMimic clip JSON the loader reads (z-up, wxyz quaternions, one block per actuated joint in
 MJCF order, see :data:`mimic.motion.clip.TREX_LAYOUT`).
@@ -52,17 +57,19 @@ __all__ = [
     "CreatureModel",
     "AuthoredClip",
     "periodic_hermite",
+    "clamped_hermite",
     "mirror_rotvec",
     "hinge_mirror_sign",
     "stance_mask",
     "swing_progress",
+    "interval_stance",
     "load_keys",
     "author_clip",
     "clip_json",
     "write_clip",
 ]
 
-ROOT_CHANNELS = ("height", "sway", "pitch", "roll", "yaw")  # metres, metres, degrees, degrees, degrees
+ROOT_CHANNELS = ("height", "sway", "forward", "pitch", "roll", "yaw")  # metres (3), then degrees (3)
 SOURCE_SIDE, TARGET_SIDE = "left_", "right_"  # keys are authored on the left; the right is mirrored
 
 # Clean-up weights (per squared metre / radian). Contact residuals dominate: a sole corner 1 mm off its target
@@ -89,11 +96,12 @@ class MirrorGroup:
 
 @dataclass(frozen=True)
 class FootKeys:
-    """A foot body, its stance interval ``(touchdown, lift-off)`` in phases (it may wrap past 1) and the height
-    [m] its sole clears at mid-swing."""
+    """A foot body, its stance intervals ``((touchdown, lift-off), ...)`` in phases and the height [m] its sole
+    clears at mid-swing. A looping clip's foot has one interval, which may wrap past 1; a clip that plays once
+    has one or more, in order, none wrapping."""
 
     body: str
-    stance: tuple[float, float]
+    stance: tuple[tuple[float, float], ...]
     lift: float
 
 
@@ -103,18 +111,26 @@ class ClipKeys:
 
     name: str
     character: str
-    cycle_s: float
-    speed: float  # m/s along +x
+    cycle_s: float  # s, the cycle's length (a clip that plays once: its duration)
+    speed: float  # m/s along +x (0 for a clip that plays once: its root travels by the `forward` channel)
     fps: float
     root: dict[str, tuple[tuple[float, float], ...]]  # channel -> ((phase, value), ...)
     joints: dict[str, tuple[tuple[float, tuple[float, ...]], ...]]  # joint -> ((phase, values), ...)
     mirror: tuple[MirrorGroup, ...] = ()
     feet: tuple[FootKeys, ...] = ()
+    loop: bool = True  # False: the clip plays once
 
     @property
     def num_frames(self) -> int:
-        """Frames per cycle (the written clip has one more: the closing frame)."""
+        """Frame intervals per cycle or clip (the written clip has one more frame: a looping clip's closing frame,
+        a clip that plays once its last)."""
         return int(round(self.cycle_s * self.fps))
+
+    def frame_phases(self) -> torch.Tensor:
+        """[F] float64 phases of the frames before clean-up: one cycle without its closing frame, or the whole clip
+        with both ends."""
+        n = self.num_frames
+        return torch.arange(n + (0 if self.loop else 1), dtype=torch.float64) / n
 
 
 # ----------------------------------------------------------------------------------------------- curves
@@ -141,13 +157,37 @@ def periodic_hermite(key_phases: torch.Tensor, key_values: torch.Tensor, phases:
     u = torch.remainder(phases, 1.0)
     u = torch.where(u < t[0], u + 1.0, u)  # phases before the first key belong to the wrapping segment
     i = (torch.searchsorted(t_seg, u, right=True) - 1).clamp(0, k - 1)
-    h = t_seg[i + 1] - t_seg[i]
-    s = ((u - t_seg[i]) / h)[:, None]
+    return _hermite_segments(t_seg, p_seg, m_ext, i, u)
+
+
+def _hermite_segments(t: torch.Tensor, p: torch.Tensor, m: torch.Tensor, i: torch.Tensor, u: torch.Tensor
+                      ) -> torch.Tensor:
+    """[F, D] cubic Hermite interpolation at phases ``u`` [F] on segments ``i`` [F] of knots ``t`` [S + 1],
+    values ``p`` and slopes ``m`` [S + 1, D] (per unit phase)."""
+    h = t[i + 1] - t[i]
+    s = ((u - t[i]) / h)[:, None]
     h00 = 2 * s**3 - 3 * s**2 + 1
     h10 = s**3 - 2 * s**2 + s
     h01 = -2 * s**3 + 3 * s**2
     h11 = s**3 - s**2
-    return h00 * p_seg[i] + h10 * h[:, None] * m_ext[i] + h01 * p_seg[i + 1] + h11 * h[:, None] * m_ext[i + 1]
+    return h00 * p[i] + h10 * h[:, None] * m[i] + h01 * p[i + 1] + h11 * h[:, None] * m[i + 1]
+
+
+def clamped_hermite(key_phases: torch.Tensor, key_values: torch.Tensor, phases: torch.Tensor) -> torch.Tensor:
+    """Open cubic Hermite spline through ``key_values`` [K, D] at ``key_phases`` [K] (any order), evaluated at
+    ``phases`` [F] -> [F, D], for a clip that plays once: Catmull-Rom tangents at the inner keys, zero slope at the
+    first and last key (the motion starts and ends at rest), the end values held outside the keys. One key: a
+    constant."""
+    order = torch.argsort(key_phases)
+    t, p = key_phases[order], key_values[order]
+    k = t.shape[0]
+    if k == 1:
+        return p.expand(phases.shape[0], -1).clone()
+    tangents = torch.zeros_like(p)
+    tangents[1:-1] = (p[2:] - p[:-2]) / (t[2:] - t[:-2])[:, None]
+    u = phases.clamp(float(t[0]), float(t[-1]))
+    i = (torch.searchsorted(t, u, right=True) - 1).clamp(0, k - 2)
+    return _hermite_segments(t, p, tangents, i, u)
 
 
 def mirror_rotvec(v: torch.Tensor) -> torch.Tensor:
@@ -180,6 +220,31 @@ def swing_progress(phases: torch.Tensor, stance: tuple[float, float]) -> torch.T
     return ((since_touchdown - duty) / (1.0 - duty)).clamp(0.0, 1.0)
 
 
+def interval_stance(phases: torch.Tensor, intervals: tuple[tuple[float, float], ...], loop: bool
+                    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """A foot's stance over ``phases`` [F]: (in stance [F] bool, swing progress [F] in [0, 1], the (unwrapped)
+    phase of the middle of each frame's stance interval [F], meaningful in stance only). A looping clip's foot
+    has one interval, which may wrap (:func:`stance_mask`, :func:`swing_progress`); a clip that plays once has
+    intervals in order, and a swing runs between two of them (none before the first or after the last)."""
+    if loop:
+        (on, off), = intervals
+        duty = (off - on) % 1.0
+        mid = phases - torch.remainder(phases - on, 1.0) + 0.5 * duty
+        return stance_mask(phases, (on, off)), swing_progress(phases, (on, off)), mid
+    on = torch.zeros_like(phases, dtype=torch.bool)
+    progress = torch.zeros_like(phases)
+    mid = torch.zeros_like(phases)
+    for n, (a, b) in enumerate(intervals):
+        inside = (phases >= a - 1e-9) & (phases <= b + 1e-9)
+        on |= inside
+        mid = torch.where(inside, torch.full_like(phases, 0.5 * (a + b)), mid)
+        if n + 1 < len(intervals):
+            nxt = intervals[n + 1][0]
+            between = (phases > b) & (phases < nxt)
+            progress = torch.where(between, (phases - b) / (nxt - b), progress)
+    return on, progress, mid
+
+
 # ----------------------------------------------------------------------------------------------- keys (YAML)
 
 
@@ -203,16 +268,23 @@ def load_keys(path: str | Path) -> ClipKeys:
     where = str(path)
     if not isinstance(data, dict):
         raise KeyframeError(f"{where}: top level must be a mapping")
-    for key in ("character", "cycle_s", "speed", "fps", "keys"):
+    loop = data.get("loop", True)
+    if not isinstance(loop, bool):
+        raise KeyframeError(f"{where}: loop must be true or false, got {loop!r}")
+    # A looping clip has a cycle and a speed; a clip that plays once has a duration, its root keyed (`forward`).
+    length_key, required = ("cycle_s", ("speed",)) if loop else ("duration_s", ())
+    for key in ("character", length_key, *required, "fps", "keys"):
         if key not in data:
             raise KeyframeError(f"{where}: missing field '{key}'")
-    unknown = set(data) - {"character", "cycle_s", "speed", "fps", "keys", "mirror", "feet"}
+    unknown = set(data) - {"character", length_key, *required, "fps", "keys", "mirror", "feet", "loop"}
     if unknown:
         raise KeyframeError(f"{where}: unknown fields {sorted(unknown)}")
-    cycle_s = _number(data["cycle_s"], f"{where}: cycle_s")
+    cycle_s = _number(data[length_key], f"{where}: {length_key}")
     fps = _number(data["fps"], f"{where}: fps")
     if cycle_s <= 0 or fps <= 0 or abs(cycle_s * fps - round(cycle_s * fps)) > 1e-6 or round(cycle_s * fps) < 4:
-        raise KeyframeError(f"{where}: cycle_s x fps must be a whole number of frames >= 4, got {cycle_s * fps:g}")
+        raise KeyframeError(f"{where}: {length_key} x fps must be a whole number of frames >= 4, got "
+                            f"{cycle_s * fps:g}")
+    phase_of = _phase if loop else _clip_phase
 
     root: dict[str, list] = {}
     joints: dict[str, list] = {}
@@ -222,7 +294,7 @@ def load_keys(path: str | Path) -> ClipKeys:
         kw = f"{where}: keys[{n}]"
         if not isinstance(key, dict) or "phase" not in key or set(key) - {"phase", "root", "joints"}:
             raise KeyframeError(f"{kw}: a key pose is {{phase, root, joints}}, got {key!r}")
-        phase = _phase(key["phase"], f"{kw}.phase")
+        phase = phase_of(key["phase"], f"{kw}.phase")
         for channel, value in (key.get("root") or {}).items():
             if channel not in ROOT_CHANNELS:
                 raise KeyframeError(f"{kw}.root: unknown channel '{channel}' (channels: {list(ROOT_CHANNELS)})")
@@ -241,30 +313,59 @@ def load_keys(path: str | Path) -> ClipKeys:
     for n, group in enumerate(data.get("mirror") or []):
         if not isinstance(group, dict) or set(group) != {"joints", "shift"}:
             raise KeyframeError(f"{where}: mirror[{n}] must be {{joints: [...], shift: cycles}}, got {group!r}")
-        mirror.append(MirrorGroup(tuple(str(j) for j in group["joints"]),
-                                  _number(group["shift"], f"{where}: mirror[{n}].shift")))
+        shift = _number(group["shift"], f"{where}: mirror[{n}].shift")
+        if not loop and shift != 0.0:
+            raise KeyframeError(f"{where}: mirror[{n}].shift must be 0 in a clip that plays once (no cycle to shift "
+                                f"along), got {shift:g}")
+        mirror.append(MirrorGroup(tuple(str(j) for j in group["joints"]), shift))
     feet = []
     for n, foot in enumerate(data.get("feet") or []):
         if not isinstance(foot, dict) or set(foot) != {"body", "stance", "lift"}:
             raise KeyframeError(f"{where}: feet[{n}] must be {{body, stance: [touchdown, lift-off], lift}}")
-        stance = foot["stance"]
-        if not isinstance(stance, list) or len(stance) != 2:
-            raise KeyframeError(f"{where}: feet[{n}].stance must be [touchdown, lift-off] phases")
-        on, off = (_phase(v, f"{where}: feet[{n}].stance") for v in stance)
-        if on == off:
-            raise KeyframeError(f"{where}: feet[{n}].stance: touchdown and lift-off coincide")
-        feet.append(FootKeys(str(foot["body"]), (on, off), _number(foot["lift"], f"{where}: feet[{n}].lift")))
+        stance = _stance(foot["stance"], loop, f"{where}: feet[{n}].stance")
+        feet.append(FootKeys(str(foot["body"]), stance, _number(foot["lift"], f"{where}: feet[{n}].lift")))
     return ClipKeys(
         name=path.stem,
         character=str(data["character"]),
         cycle_s=cycle_s,
-        speed=_number(data["speed"], f"{where}: speed"),
+        speed=_number(data["speed"], f"{where}: speed") if loop else 0.0,
         fps=fps,
         root={c: tuple(k) for c, k in root.items()},
         joints={j: tuple(k) for j, k in joints.items()},
         mirror=tuple(mirror),
         feet=tuple(feet),
+        loop=loop,
     )
+
+
+def _clip_phase(value, where: str) -> float:
+    p = _number(value, where)
+    if not 0.0 <= p <= 1.0:
+        raise KeyframeError(f"{where}: a phase of a clip that plays once must be in [0, 1], got {p:g}")
+    return p
+
+
+def _stance(value, loop: bool, where: str) -> tuple[tuple[float, float], ...]:
+    """Stance intervals: a looping clip's one ``[touchdown, lift-off]`` (it may wrap); a clip that plays once
+    ``[[touchdown, lift-off], ...]`` in order, or one such pair."""
+    if loop:
+        if not isinstance(value, list) or len(value) != 2:
+            raise KeyframeError(f"{where} must be [touchdown, lift-off] phases")
+        on, off = (_phase(v, where) for v in value)
+        if on == off:
+            raise KeyframeError(f"{where}: touchdown and lift-off coincide")
+        return ((on, off),)
+    pairs = value if isinstance(value, list) and value and isinstance(value[0], list) else [value]
+    out: list[tuple[float, float]] = []
+    for pair in pairs:
+        if not isinstance(pair, list) or len(pair) != 2:
+            raise KeyframeError(f"{where} must be [[touchdown, lift-off], ...] phases")
+        on, off = (_clip_phase(v, where) for v in pair)
+        if not on < off or (out and on <= out[-1][1]):
+            raise KeyframeError(f"{where}: intervals must be in order, each with touchdown < lift-off and after the "
+                                f"last one's lift-off, got {pairs}")
+        out.append((on, off))
+    return tuple(out)
 
 
 # ----------------------------------------------------------------------------------------------- the character
@@ -350,8 +451,8 @@ class CreatureModel:
 
 @dataclass(frozen=True)
 class AuthoredClip:
-    """An authored cycle: ``joint_q`` [F + 1, num_coords] (skeleton layout, the last row closes the loop) and
-    how well the contact clean-up did."""
+    """An authored cycle or clip that plays once: ``joint_q`` [F + 1, num_coords] (skeleton layout; a cycle's last
+    row closes the loop) and how well the contact clean-up did."""
 
     keys: ClipKeys
     joint_q: torch.Tensor
@@ -403,11 +504,15 @@ class _Channels:
                 continue
             kp = torch.tensor([p for p, _ in self.keys.joints[source]], dtype=torch.float64)
             kv = torch.tensor([v for _, v in self.keys.joints[source]], dtype=torch.float64)
-            value = torch.deg2rad(periodic_hermite(kp, kv, phases - shift))
+            value = torch.deg2rad(_spline(self.keys)(kp, kv, phases - shift))
             if joint in self.mirrored:
                 value = mirror_rotvec(value) if b - a == 3 else sign * value
             out[:, a:b] = value
         return out
+
+
+def _spline(keys: ClipKeys):
+    return periodic_hermite if keys.loop else clamped_hermite
 
 
 def _root_channel(keys: ClipKeys, channel: str, phases: torch.Tensor) -> torch.Tensor:
@@ -415,7 +520,7 @@ def _root_channel(keys: ClipKeys, channel: str, phases: torch.Tensor) -> torch.T
         return torch.zeros_like(phases)
     kp = torch.tensor([p for p, _ in keys.root[channel]], dtype=torch.float64)
     kv = torch.tensor([[v] for _, v in keys.root[channel]], dtype=torch.float64)
-    return periodic_hermite(kp, kv, phases)[:, 0]
+    return _spline(keys)(kp, kv, phases)[:, 0]
 
 
 def _joint_q(model: CreatureModel, values: torch.Tensor, root_pos: torch.Tensor, root_rot: torch.Tensor,
@@ -438,7 +543,7 @@ def _keyed_pose(keys: ClipKeys, model: CreatureModel, channels: _Channels, phase
     moving forward with the phase (unwrapped: phase 1.25 is a quarter into the second cycle)."""
     values = channels.at(phases)
     x0, y0, z0 = model.rest_root
-    root_pos = torch.stack([x0 + keys.speed * keys.cycle_s * phases,
+    root_pos = torch.stack([x0 + keys.speed * keys.cycle_s * phases + _root_channel(keys, "forward", phases),
                             y0 + _root_channel(keys, "sway", phases),
                             z0 + _root_channel(keys, "height", phases)], 1)
     euler = torch.stack([_root_channel(keys, c, phases) for c in ("yaw", "pitch", "roll")], 1)
@@ -463,16 +568,18 @@ def _all_feet(keys: ClipKeys, channels: _Channels) -> list[FootKeys]:
         target = TARGET_SIDE + foot.body.removeprefix(SOURCE_SIDE)
         if foot.body.startswith(SOURCE_SIDE) and target in channels.mirrored:
             shift = channels.mirrored[target][1]
-            feet.append(FootKeys(target, tuple((p + shift) % 1.0 for p in foot.stance), foot.lift))
+            feet.append(FootKeys(target, tuple(tuple((p + shift) % 1.0 for p in pair) for pair in foot.stance),
+                                 foot.lift))
     return feet
 
 
 def author_clip(keys: ClipKeys, model: CreatureModel, iterations: int = 400) -> AuthoredClip:
-    """Interpolate, mirror, move and clean up the keys into one looping cycle (see the module docstring)."""
+    """Interpolate, mirror, move and clean up the keys into one looping cycle, or the clip that plays once (see
+    the module docstring)."""
     channels = _Channels(keys, model)
     sk = model.skeleton
-    n = keys.num_frames
-    phases = torch.arange(n, dtype=torch.float64) / n
+    phases = keys.frame_phases()
+    n = phases.shape[0]
     values, root_pos, root_rot = _keyed_pose(keys, model, channels, phases)
     feet = _all_feet(keys, channels)
     for foot in feet:
@@ -482,16 +589,14 @@ def author_clip(keys: ClipKeys, model: CreatureModel, iterations: int = 400) -> 
     stride = keys.speed * keys.cycle_s
 
     # Planted targets: each stance puts the foot flat (rest orientation) where the keys have it at mid-stance.
-    stance = torch.stack([stance_mask(phases, f.stance) for f in feet], 1)  # [F, n_feet]
+    per_foot = [interval_stance(phases, f.stance, keys.loop) for f in feet]
+    stance = torch.stack([on for on, _, _ in per_foot], 1)  # [F, n_feet]
     corners = [torch.tensor(model.box_corners[f], dtype=torch.float64) for f in names]
     if len({c.shape for c in corners}) != 1:
         raise KeyframeError(f"{keys.name}: every foot needs the same number of boxes")
     corners = torch.stack(corners)  # [n_feet, P, 3]
     bottom = corners[..., 2] <= corners[..., 2].amin(-1, keepdim=True) + 1e-9  # [n_feet, P] sole corners
-    mid = torch.zeros(n, len(feet), dtype=torch.float64)  # unwrapped phase of each frame's stance middle
-    for i, f in enumerate(feet):
-        duty = (f.stance[1] - f.stance[0]) % 1.0
-        mid[:, i] = phases - torch.remainder(phases - f.stance[0], 1.0) + 0.5 * duty
+    mid = torch.stack([m for _, _, m in per_foot], 1)  # [F, n_feet] unwrapped phase of each frame's stance middle
     mid_values, mid_root, mid_rot = _keyed_pose(keys, model, channels, mid.reshape(-1))
     mid_pos, _ = sk.forward_kinematics(_joint_q(model, mid_values, mid_root, mid_rot, channels.cols))
     foot_ids = [sk.body_index(f) for f in names]
@@ -504,7 +609,7 @@ def author_clip(keys: ClipKeys, model: CreatureModel, iterations: int = 400) -> 
     root_pos = root_pos.clone()
     root_pos[:, 2] -= sole_z[stance].mean()
 
-    clearance = torch.stack([f.lift * torch.sin(math.pi * swing_progress(phases, f.stance)) for f in feet], 1)
+    clearance = torch.stack([f.lift * torch.sin(math.pi * progress) for f, (_, progress, _) in zip(feet, per_foot)], 1)
     leg_cols = sorted({c for f in names for j in model.leg_chain(f) for c in range(*channels.cols[j])})
     leg_cols = torch.tensor(leg_cols, dtype=torch.long)
     hinge_limits = [(channels.cols[j][0], lo, hi) for j, (lo, hi) in model.hinge_ranges.items()]
@@ -517,7 +622,9 @@ def author_clip(keys: ClipKeys, model: CreatureModel, iterations: int = 400) -> 
         return v, p
 
     def second_difference(x):
-        return torch.roll(x, 1, 0) - 2 * x + torch.roll(x, -1, 0)
+        if keys.loop:
+            return torch.roll(x, 1, 0) - 2 * x + torch.roll(x, -1, 0)
+        return x[:-2] - 2 * x[1:-1] + x[2:]
 
     def objective():
         v, p = pose(delta, dz)
@@ -551,9 +658,10 @@ def author_clip(keys: ClipKeys, model: CreatureModel, iterations: int = 400) -> 
         on = stance[:, :, None] & bottom[None]
         err = torch.sqrt(((points[..., :2] - targets) ** 2).sum(-1) + points[..., 2] ** 2)[on]
         joint_q = _joint_q(model, v, p, root_rot, channels.cols)
-        closing = joint_q[:1].clone()
-        closing[:, 0] += stride
-        joint_q = torch.cat([joint_q, closing])
+        if keys.loop:
+            closing = joint_q[:1].clone()
+            closing[:, 0] += stride
+            joint_q = torch.cat([joint_q, closing])
     return AuthoredClip(keys=keys, joint_q=joint_q, max_stance_error=float(err.max()) if err.numel() else 0.0,
                         min_sole_height=float(points[..., 2].min()))
 
@@ -580,7 +688,8 @@ def clip_json(clip: AuthoredClip, model: CreatureModel, decimals: int = 6) -> st
                 row.append(float(q[f, s]))
         # dt at full precision: rounded, 30 intervals of 0.033333 s would shorten a 1 s cycle by 10 us.
         rows.append("[" + ", ".join([repr(dt)] + [_short(v, decimals) for v in row[1:]]) + "]")
-    return '{\n"Loop": "wrap",\n"Frames": [\n' + ",\n".join(rows) + "\n]\n}\n"
+    loop = "wrap" if clip.keys.loop else "none"
+    return f'{{\n"Loop": "{loop}",\n"Frames": [\n' + ",\n".join(rows) + "\n]\n}\n"
 
 
 def _short(value: float, decimals: int) -> str:
