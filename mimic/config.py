@@ -227,12 +227,22 @@ class CharacterCfg:
 
 
 @dataclass
+class ThrowSkillCfg:
+    """How a throwing clip holds and lets go of the ball (the throw task, mimic.envs.tasks.throw)."""
+
+    hand: str = MISSING  # body of the character that holds the ball
+    hold_offset: List[float] = MISSING  # [m] the ball's centre in the hand body's frame, [x, y, z]
+    release_time_s: float = spec(MISSING, ge=0)  # [s] clip time of the release (at the first policy step ending then)
+
+
+@dataclass
 class SkillCfg:
     """What a skill trains on (conf/skill/<name>.yaml): its clips and its termination contacts."""
 
     name: str = MISSING  # the character's skill of this name (conf/character/<name>.yaml, skills:)
     clips: Optional[List[str]] = None  # skill names or clip files to train on instead (null: name's clip)
     fall_contact_bodies: Optional[List[str]] = None  # ET bodies of this skill ([]: none; null: the character's)
+    throw: Optional[ThrowSkillCfg] = None  # a throwing clip's hand and release (null: the clip throws nothing)
 
 
 @dataclass
@@ -264,7 +274,7 @@ class RewardCfg:
 class TaskCfg:
     """A task goal on top of imitation (conf/task/<name>.yaml); ``none`` is pure imitation."""
 
-    name: str = spec(MISSING, choices=("none", "heading", "strike"))
+    name: str = spec(MISSING, choices=("none", "heading", "strike", "throw"))
 
 
 @dataclass
@@ -302,8 +312,28 @@ class StrikeTaskCfg(TaskCfg):
     distance_scale: float = spec(MISSING, gt=0)  # r_G = exp(-distance_scale |p_target - p_effector|^2) until hit
 
 
+@dataclass
+class ThrowTaskCfg(TaskCfg):
+    """Throw a ball at a target (DeepMimic sec. 9; mimic.envs.tasks.throw). Needs a skill with ``throw:``."""
+
+    imitation_weight: float = spec(MISSING, ge=0)  # w_I of r = (w_I r_I + w_G r_G) / (w_I + w_G) (0: task only)
+    task_weight: float = spec(MISSING, ge=0)  # w_G
+    # r_G after the release: target exp(-distance_scale d^2), d the flight's closest approach to the target;
+    # forward (study 004): 1 - exp(-max(0, distance thrown forward) / forward_scale). Before the release r_G = 0.
+    reward_form: str = spec(MISSING, choices=("target", "forward"))
+    distance_scale: float = spec(MISSING, gt=0)  # [1/m^2] in the target form's exponent
+    forward_scale: float = spec(MISSING, gt=0)  # [m] in the forward form
+    target_distance_min: float = spec(MISSING, ge=0)  # [m] the target lies this far from the clip's release point ...
+    target_distance_max: float = spec(MISSING, ge=0)  # [m] ... (uniform in [min, max]) ...
+    target_angle_deg: float = spec(MISSING, ge=0, le=180)  # ... within +- this of the clip's throw direction
+    hit_radius: float = spec(MISSING, gt=0)  # [m] a landing this close to the target is a hit
+    ball_radius: float = spec(MISSING, gt=0)  # [m]
+    ball_mass: float = spec(MISSING, gt=0)  # [kg]
+
+
 # Task name -> its schema. conf/task/<name>.yaml names its schema in its defaults list (/schema/task/<name>).
-TASK_SCHEMAS: dict[str, type[TaskCfg]] = {"none": TaskCfg, "heading": HeadingTaskCfg, "strike": StrikeTaskCfg}
+TASK_SCHEMAS: dict[str, type[TaskCfg]] = {"none": TaskCfg, "heading": HeadingTaskCfg, "strike": StrikeTaskCfg,
+                                          "throw": ThrowTaskCfg}
 
 
 @dataclass

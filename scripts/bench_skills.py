@@ -241,12 +241,16 @@ def cmd_report(args) -> int:
     header = [f"Measured by `scripts/bench_skills.py` on {args.card}" + (f", {len(runs)} runs sharing it" if
               args.shared else "") + f"; final NR: the newest checkpoint, deterministic, {args.eval_episodes} "
               "episodes from the clip start.", ""]
-    text = "\n".join(header + lines) + "\n"
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(text)
-        print(f"wrote {args.out}")
+    write_table(args.out, header + lines)
     return 0
+
+
+def write_table(out: str | None, lines: list[str]) -> None:
+    """The markdown ``lines`` to the file ``out`` (None: nowhere; they were printed)."""
+    if out:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        Path(out).write_text("\n".join(lines) + "\n")
+        print(f"wrote {out}")
 
 
 def slim_checkpoint(path: Path) -> bytes:
@@ -300,12 +304,17 @@ def cmd_pack(args) -> int:
     return 0
 
 
-def main(argv=None) -> int:
+def split_overrides(argv=None) -> tuple[list[str], list[str]]:
+    """(the script's own arguments, the train.py overrides after ``--``) of ``argv`` (None: the command line)."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    common: list[str] = []
-    if "--" in argv:
-        i = argv.index("--")
-        argv, common = argv[:i], argv[i + 1:]
+    if "--" not in argv:
+        return argv, []
+    i = argv.index("--")
+    return argv[:i], argv[i + 1:]
+
+
+def main(argv=None) -> int:
+    argv, common = split_overrides(argv)
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     t = sub.add_parser("train", help="train the runs")

@@ -64,6 +64,7 @@ skills:
   run: run
   spin: spin
   spinkick: spinkick
+  throw: humanoid_throw  # keyframed (assets/motions/keys/humanoid_throw.yaml): DeepMimic ships no throw
   walk: walk
   walk_forward: walker/0walk_forward
   turn_left0: walker/turn_left0

@@ -60,7 +60,7 @@ def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: 
     skill = _skill(cfg["skill"])
     library = build_library(character, skill_clips(character, skill), env_cfg.device)
     task_cfg = typed_section(cfg["task"], TaskCfg, "task")
-    task = make_task(task_cfg, character, env_cfg, library)
+    task = make_task(task_cfg, character, env_cfg, library, skill)
     weights = (task_cfg.imitation_weight, task_cfg.task_weight) if task is not None else None
     return MimicEnv(character, library, typed_section(cfg["reward"], RewardCfg, "reward"), env_cfg,
                     seed=int(seed if seed is not None else cfg["seed"]), task=task, task_weights=weights,

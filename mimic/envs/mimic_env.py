@@ -69,8 +69,11 @@ class MimicEnv(EnvBase):
             layout=settings.layout, shard_size=settings.shard_size, threads=settings.sim_threads,
             contact_bodies=list(self.fall_contact_body_ids), armature=character.armature,
             iterations=settings.solver_iterations, ls_iterations=settings.solver_ls_iterations,
-            njmax=settings.njmax, nconmax=settings.nconmax,
+            njmax=settings.njmax, nconmax=settings.nconmax, ball=getattr(task, "ball", None),
         )
+        if getattr(task, "ball", None) is not None:
+            # A task whose goal is a simulated body (the throw's ball) reads and writes it, by clip time.
+            task.attach(self.sim, lambda: self.motion_time)
         self.layout = character.layout.to(device)
         self.action_map = ActionMap(self.layout, character.joint_limits, device=device)
         self.imitation_reward = ImitationReward.from_config(

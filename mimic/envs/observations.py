@@ -20,6 +20,7 @@ __all__ = [
     "vectors_to_heading_frame",
     "points_to_heading_frame",
     "rotations_to_heading_frame",
+    "target_flag_observation",
 ]
 
 
@@ -55,6 +56,13 @@ def points_to_heading_frame(points: torch.Tensor, root_pos: torch.Tensor, root_r
 def rotations_to_heading_frame(rotations: torch.Tensor, root_rot: torch.Tensor) -> torch.Tensor:
     """Orientations [N, ..., 4] (world, xyzw) -> heading frame, canonical (w >= 0)."""
     return quat_canonical(quat_mul(_per_item(heading_frame(root_rot), rotations), rotations))
+
+
+def target_flag_observation(state: CharacterState, target_pos: torch.Tensor, flag: torch.Tensor) -> torch.Tensor:
+    """[N, 4] goal of a task with a target point: the target [N, 3] relative to the root in the heading frame, then
+    a flag [N] (hit, released) as 0 / 1."""
+    rel = points_to_heading_frame(target_pos.to(state.root_pos.dtype), state.root_pos, state.root_rot)
+    return torch.cat([rel, flag.to(rel.dtype).unsqueeze(-1)], dim=-1)
 
 
 def mimic_observation_dim(num_bodies: int) -> int:

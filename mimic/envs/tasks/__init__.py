@@ -5,18 +5,27 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from mimic.config import EnvCfg, TaskCfg
+from mimic.config import EnvCfg, SkillCfg, TaskCfg
 from mimic.envs.tasks.base import Task
 from mimic.envs.tasks.heading import HeadingTask
 from mimic.envs.tasks.strike import StrikeTask
-
-# name -> constructor(task config, character, env config, motion library)
-TASKS: dict[str, Callable[..., Task]] = {"heading": HeadingTask.from_config, "strike": StrikeTask.from_config}
+from mimic.envs.tasks.throw import ThrowTask
 
 
-def make_task(cfg: TaskCfg, character, env_cfg: EnvCfg, library=None) -> Task | None:
+def _skill_free(build: Callable[..., Task]) -> Callable[..., Task]:
+    """The constructor of a task whose goal does not depend on the skill's config."""
+    return lambda cfg, character, env_cfg, library, skill: build(cfg, character, env_cfg, library)
+
+
+# name -> constructor(task config, character, env config, motion library, skill config)
+TASKS: dict[str, Callable[..., Task]] = {"heading": _skill_free(HeadingTask.from_config),
+                                         "strike": _skill_free(StrikeTask.from_config),
+                                         "throw": ThrowTask.from_config}
+
+
+def make_task(cfg: TaskCfg, character, env_cfg: EnvCfg, library=None, skill: SkillCfg | None = None) -> Task | None:
     if cfg.name == "none":
         return None
     if cfg.name not in TASKS:
         raise ValueError(f"task.name: unknown task '{cfg.name}' (known: {sorted(['none', *TASKS])})")
-    return TASKS[cfg.name](cfg, character, env_cfg, library)
+    return TASKS[cfg.name](cfg, character, env_cfg, library, skill)

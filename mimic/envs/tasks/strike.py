@@ -17,7 +17,7 @@ from __future__ import annotations
 import torch
 
 from mimic.config import EnvCfg, StrikeTaskCfg
-from mimic.motion.rotations import heading_quat_inv, quat_rotate
+from mimic.envs.observations import target_flag_observation
 from mimic.motion.state import CharacterState
 
 __all__ = ["StrikeTask", "strike_reward", "strike_goal_observation", "clip_strike_point"]
@@ -33,8 +33,7 @@ def strike_reward(effector_pos: torch.Tensor, target_pos: torch.Tensor, hit: tor
 def strike_goal_observation(state: CharacterState, target_pos: torch.Tensor, hit: torch.Tensor) -> torch.Tensor:
     """[N, 4]: the target minus the root position, rotated into the character's heading frame, then the hit
     flag (0 / 1)."""
-    rel = quat_rotate(heading_quat_inv(state.root_rot), target_pos.to(state.root_pos.dtype) - state.root_pos)
-    return torch.cat([rel, hit.to(rel.dtype).unsqueeze(-1)], dim=-1)
+    return target_flag_observation(state, target_pos, hit)
 
 
 def clip_strike_point(library, effector: int, clip: int = 0, strike_time_s: float | None = None,
