@@ -70,7 +70,7 @@ def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: 
     terrain = build_terrain(None if terrain_cfg is None else typed_section(terrain_cfg, TerrainCfg, "terrain"),
                             env_cfg.num_envs, seed, env_cfg.device)
     task_cfg = typed_section(cfg["task"], TaskCfg, "task")
-    task = make_task(task_cfg, character, env_cfg, library, terrain=terrain)
+    task = make_task(task_cfg, character, env_cfg, library, skill=skill, terrain=terrain)
     weights = (task_cfg.imitation_weight, task_cfg.task_weight) if task is not None else None
     reward_cfg = typed_section(cfg["reward"], RewardCfg, "reward")
     clip_reward = skill.clip_reward or "sampled"
