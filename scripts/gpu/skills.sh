@@ -28,7 +28,7 @@ elif [ "${SET:-all}" = ship ]; then
   OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
     --run "walk $S env.num_envs=$big" --run "run $S env.num_envs=$big" --run "spinkick $S env.num_envs=$big" \
     --run "backflip $S env.num_envs=$big" --run "cartwheel $S env.num_envs=$big" \
-    --run "strike $S skill=spinkick task=strike env.num_envs=$big" \
+    --run "strike $S skill=spinkick task=strike env.num_envs=$big" --run "throw $S skill=throw task=throw env.num_envs=$big" \
     --run "heading_trex $S character=trex skill=walk task=heading env.num_envs=$big" \
     --run "heading_humanoid $S skill=walk task=heading env.num_envs=$big" -- $common > $ROOT/supervisor.log 2>&1 < /dev/null &
   touch $ROOT/no_old
