@@ -8,6 +8,7 @@
   MuJoCo say (``mimic.native``) to ``train.log`` only.
 * :func:`remove_empty_run_dir` deletes a run directory that a failed or empty invocation left with nothing in it.
 * :func:`script_main` loads another script's ``main`` (a benchmark writes its videos with ``scripts/replay.py``).
+* :func:`run_arguments` reads the ``key=value`` arguments of a script that plays a run (export, view).
 
 Only the standard library is imported here, so a script can install these before torch loads.
 """
@@ -42,6 +43,19 @@ def take_debug_flag(argv: list[str]) -> list[str]:
         os.environ["MIMIC_DEBUG"] = "1"
         argv = [a for a in argv if a != "--debug"]
     return argv
+
+
+def run_arguments(argv: list[str], keys, usage: str, script: str) -> dict[str, str]:
+    """``key=value`` arguments of a script that plays a run (``run=<dir>`` or ``checkpoint=<file>`` required), as
+    a dict; an unknown or malformed one, or neither source, -> ``SystemExit`` with the message and ``usage``."""
+    pairs = [item.partition("=") for item in argv]
+    unknown = [key + sep + value for key, sep, value in pairs if not sep or key not in keys]
+    if unknown:
+        raise SystemExit(f"unknown argument {unknown[0]!r}\nusage:\n{usage}")
+    args = {key: value for key, _, value in pairs}
+    if not ({"run", "checkpoint"} & args.keys()):
+        raise SystemExit(f"{script} needs run=<dir> or checkpoint=<file>\nusage:\n{usage}")
+    return args
 
 
 def _user_error_types() -> tuple[type, ...]:

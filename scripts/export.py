@@ -17,7 +17,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mimic.cli import one_line_errors, take_debug_flag  # noqa: E402
+from mimic.cli import one_line_errors, run_arguments, take_debug_flag  # noqa: E402
 
 USAGE = __doc__.split("\n\n")[1]
 KEYS = ("run", "checkpoint", "out", "opset")
@@ -27,13 +27,7 @@ CHECK_TOLERANCE = 1e-4
 
 
 def parse(argv: list[str]) -> dict[str, str]:
-    pairs = [item.partition("=") for item in argv]
-    unknown = [key + sep + value for key, sep, value in pairs if not sep or key not in KEYS]
-    if unknown:
-        raise SystemExit(f"unknown argument {unknown[0]!r}\nusage:\n{USAGE}")
-    args = {key: value for key, _, value in pairs}
-    if not ({"run", "checkpoint"} & args.keys()):
-        raise SystemExit(f"export needs run=<dir> or checkpoint=<file>\nusage:\n{USAGE}")
+    args = run_arguments(argv, KEYS, USAGE, "export")
     if "opset" in args and not args["opset"].isdigit():
         raise SystemExit(f"opset must be an ONNX opset number, got {args['opset']!r}\nusage:\n{USAGE}")
     return args
@@ -57,15 +51,12 @@ def main(argv: list[str] | None = None) -> dict:
         probe_observations,
     )
     from mimic.algos.networks import actor_normalizer
-    from mimic.algos.policy_io import load_policy, saved_config
     from mimic.algos.policy_layout import policy_layout
-    from mimic.envs.factory import make_env
+    from mimic.trained_run import load_trained_run
 
-    cfg = saved_config(source)
-    cfg.env.device = "cpu"
-    env = make_env(cfg, num_envs=1, eval_mode=True, seed=int(cfg.seed))
+    env, policy = load_trained_run(source, "cpu")
+    cfg = policy.cfg
     try:
-        policy = load_policy(source, env, device="cpu")
         obs_dim = env.observation_spec["observation"].shape[-1]
         run_dir = Path(args["run"]) if "run" in args else Path(args["checkpoint"]).parent.parent
         out = Path(args.get("out") or run_dir / "policy.onnx")

@@ -84,20 +84,19 @@ def main_run(args: dict[str, str]) -> dict:
     import torch
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-    from mimic.algos.policy_io import load_policy, saved_config
-    from mimic.envs.factory import make_env
+    from mimic.algos.evaluate import normalized_return
+    from mimic.trained_run import load_trained_run
+
+    def configure(cfg):
+        if "seconds" in args:
+            cfg.env.eval_horizon_s = float(args["seconds"])
+        if "switch_every" in args:
+            if cfg.task.name != "skill_selector":
+                raise SystemExit(f"switch_every is for a skill-selector run; this one has task={cfg.task.name}")
+            cfg.task.switch_interval_min_s = cfg.task.switch_interval_max_s = float(args["switch_every"])
 
     source = args.get("checkpoint") or args["run"]
-    cfg = saved_config(source)
-    cfg.env.device = args.get("device", "cpu")
-    if "seconds" in args:
-        cfg.env.eval_horizon_s = float(args["seconds"])
-    if "switch_every" in args:
-        if cfg.task.name != "skill_selector":
-            raise SystemExit(f"switch_every is for a skill-selector run; this one has task={cfg.task.name}")
-        cfg.task.switch_interval_min_s = cfg.task.switch_interval_max_s = float(args["switch_every"])
-    env = make_env(cfg, num_envs=1, eval_mode=True, seed=int(cfg.seed))
-    policy = load_policy(source, env)
+    env, policy = load_trained_run(source, args.get("device", "cpu"), configure)
     horizon = env.eval_horizon_steps
     sim_q, ref_q, captions, total, steps = [], [], [], 0.0, 0
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
@@ -116,7 +115,7 @@ def main_run(args: dict[str, str]) -> dict:
             if bool(nxt["done"]):
                 break
             td = nxt.clone()
-    nr = total / (horizon * env.max_step_reward)
+    nr = normalized_return(total, horizon, env.max_step_reward)
     fell = bool(nxt["terminated"])
     print(f"checkpoint {policy.checkpoint} (iteration {policy.iteration}, {policy.samples} samples)")
     print(f"NR {nr:.3f} | episode length {steps} / {horizon} steps ({steps / env.settings.policy_hz:.2f} s)"

@@ -15,6 +15,13 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from mimic.algos.step_info import step_info
 
 
+def normalized_return(total, horizon: int, max_step_reward: float):
+    """NR of returns ``total`` (a float or a tensor): the undiscounted return so far over the most a full
+    evaluation episode of ``horizon`` steps can score, so a return still being collected (a live episode) reads as
+    the share of the full episode's maximum earned so far, and a finished one as the evaluation's NR."""
+    return total / (horizon * max_step_reward)
+
+
 @torch.no_grad()
 def _play_first_episodes(policy, env: EnvBase, horizon: int, exploration: ExplorationType, start=None):
     """Step every env until its first ``done`` (or ``horizon`` steps); per env: return, length, terminated and,
@@ -72,7 +79,7 @@ def evaluate(policy, env: EnvBase, horizon: int | None = None, max_step_reward: 
     total, length, terminated, info_sums = _play_first_episodes(policy, env, horizon, ExplorationType.DETERMINISTIC,
                                                                 start)
     metrics = {
-        "nr": float((total / (horizon * max_step_reward)).mean()),
+        "nr": float(normalized_return(total, horizon, max_step_reward).mean()),
         "return": float(total.mean()),
         "episode_length": float(length.mean()),
         "terminated_fraction": float(terminated.float().mean()),
