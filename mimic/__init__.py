@@ -1,8 +1,9 @@
 """mimic: DeepMimic (Peng et al. 2018) on Newton and TorchRL.
 
 Packages: ``mimic.motion`` (clips, skeletons, the motion library), ``mimic.envs`` (Newton simulation wrapped as
-a TorchRL ``EnvBase``), ``mimic.algos`` (PPO learner, checkpoints, evaluation); ``mimic.authoring`` holds the
-offline tools that write clips and character MJCFs (nothing at run time imports it).
+a TorchRL ``EnvBase``), ``mimic.algos`` (PPO learner, checkpoints, evaluation), ``mimic.viewer`` (a trained policy
+played in the browser); ``mimic.authoring`` holds the offline tools that write clips and character MJCFs (nothing at
+run time imports it).
 """
 
 from pathlib import Path

@@ -228,11 +228,18 @@ class MujocoScene:
             self.data.qpos[self._ghost_dst] = ghost_joint_q[self._ghost_src]
         self._mujoco.mj_forward(self.model, self.data)
 
+    def body_ids(self, prefix: str = "character/") -> list[int]:
+        """MuJoCo body ids of one copy's bodies, in skeleton order."""
+        return [self._mujoco.mj_name2id(self.model, self._mujoco.mjtObj.mjOBJ_BODY, prefix + n)
+                for n in self.skeleton.body_names]
+
     def body_xpos(self, prefix: str = "character/") -> np.ndarray:
         """[B, 3] world origins of one copy's bodies, in skeleton order."""
-        ids = [self._mujoco.mj_name2id(self.model, self._mujoco.mjtObj.mjOBJ_BODY, prefix + n)
-               for n in self.skeleton.body_names]
-        return self.data.xpos[ids].copy()
+        return self.data.xpos[self.body_ids(prefix)].copy()
+
+    def body_xquat(self, prefix: str = "character/") -> np.ndarray:
+        """[B, 4] world orientations of one copy's bodies, in skeleton order, as MuJoCo's wxyz quaternions."""
+        return self.data.xquat[self.body_ids(prefix)].copy()
 
 
 _PROBE = """
