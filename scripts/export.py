@@ -2,10 +2,10 @@
 clipping are inside the graph), the deterministic action out, batch axis dynamic; beside it a JSON file with the
 layout of the observation and the action (which slice is what, and what the env adds to the action).
 
-    python scripts/export.py run=outputs/2026-12-13/12-00-00 [checkpoint=FILE] [out=policy.onnx] [opset=17]
+    python scripts/export.py run=outputs/2026-12-13/12-00-00 | policy=humanoid/walk [checkpoint=FILE] [out=policy.onnx] [opset=17]
                              [--debug]
 
-``out`` defaults to ``<run>/policy.onnx``; the layout goes to the same name with ``.json``. The model is checked
+``out`` defaults to ``<run>/policy.onnx`` (a shipped policy: ``<character>_<skill>.onnx`` here); the layout goes to the same name with ``.json``. The model is checked
 with onnxruntime against the PyTorch policy before the script says it is done. A missing or damaged run or
 checkpoint is one line on stderr and exit status 1 (``--debug``: the traceback).
 """
@@ -17,23 +17,17 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mimic.cli import one_line_errors, take_debug_flag  # noqa: E402
+from mimic.cli import one_line_errors, run_arguments, take_debug_flag  # noqa: E402
 
 USAGE = __doc__.split("\n\n")[1]
-KEYS = ("run", "checkpoint", "out", "opset")
+KEYS = ("run", "checkpoint", "policy", "out", "opset")
 CHECK_OBSERVATIONS = 256
 # onnxruntime against PyTorch, both float32 on the CPU: they differ only by summation order (~1e-6).
 CHECK_TOLERANCE = 1e-4
 
 
 def parse(argv: list[str]) -> dict[str, str]:
-    pairs = [item.partition("=") for item in argv]
-    unknown = [key + sep + value for key, sep, value in pairs if not sep or key not in KEYS]
-    if unknown:
-        raise SystemExit(f"unknown argument {unknown[0]!r}\nusage:\n{USAGE}")
-    args = {key: value for key, _, value in pairs}
-    if not ({"run", "checkpoint"} & args.keys()):
-        raise SystemExit(f"export needs run=<dir> or checkpoint=<file>\nusage:\n{USAGE}")
+    args = run_arguments(argv, KEYS, USAGE, "export")
     if "opset" in args and not args["opset"].isdigit():
         raise SystemExit(f"opset must be an ONNX opset number, got {args['opset']!r}\nusage:\n{USAGE}")
     return args
@@ -41,7 +35,9 @@ def parse(argv: list[str]) -> dict[str, str]:
 
 def main(argv: list[str] | None = None) -> dict:
     args = parse(sys.argv[1:] if argv is None else argv)
-    source = Path(args.get("checkpoint") or args["run"])
+    from mimic.algos.policy_io import shipped_policy
+
+    source = Path(args.get("checkpoint") or args.get("run") or shipped_policy(args["policy"]))
     if not source.exists():  # before torch loads: a typo costs no wait
         raise FileNotFoundError(f"no run directory or checkpoint at {source}")
     import json
@@ -57,18 +53,19 @@ def main(argv: list[str] | None = None) -> dict:
         probe_observations,
     )
     from mimic.algos.networks import actor_normalizer
-    from mimic.algos.policy_io import load_policy, saved_config
     from mimic.algos.policy_layout import policy_layout
-    from mimic.envs.factory import make_env
+    from mimic.trained_run import load_trained_run
 
-    cfg = saved_config(source)
-    cfg.env.device = "cpu"
-    env = make_env(cfg, num_envs=1, eval_mode=True, seed=int(cfg.seed))
+    env, policy = load_trained_run(source, "cpu")
+    cfg = policy.cfg
     try:
-        policy = load_policy(source, env, device="cpu")
         obs_dim = env.observation_spec["observation"].shape[-1]
-        run_dir = Path(args["run"]) if "run" in args else Path(args["checkpoint"]).parent.parent
-        out = Path(args.get("out") or run_dir / "policy.onnx")
+        if "run" in args or "checkpoint" in args:
+            run_dir = Path(args["run"]) if "run" in args else Path(args["checkpoint"]).parent.parent
+            default_out = run_dir / "policy.onnx"
+        else:  # a shipped policy: not into the repository's assets
+            default_out = Path(f"{args['policy'].replace('/', '_')}.onnx")
+        out = Path(args.get("out") or default_out)
         export_onnx(policy.actor, obs_dim, out, **({"opset": int(args["opset"])} if "opset" in args else {}))
 
         probes = probe_observations(actor_normalizer(policy.actor), CHECK_OBSERVATIONS)
