@@ -388,6 +388,34 @@ class CompositeCfg:
     selection: str = spec(MISSING, choices=("argmax", "sample", "mix"))
 
 
+PUSH_DIRECTIONS = ("forward", "backward", "left", "right")  # in the character's heading frame
+
+
+@dataclass
+class PushBenchCfg:
+    """Pushes of DeepMimic's robustness test (sec. 10; conf/bench/robustness.yaml, scripts/bench_robustness.py): a
+    force on the root body for ``duration_s``, raised level by level until the policy falls."""
+
+    duration_s: float = spec(MISSING, gt=0)  # how long each push lasts (a whole number of policy steps)
+    force_step: float = spec(MISSING, gt=0)  # N: the levels are force_step, 2 force_step, ... up to max_force
+    max_force: float = spec(MISSING, gt=0)  # N
+    directions: List[str] = spec(MISSING, choices=PUSH_DIRECTIONS)  # each searched on its own
+    trials: int = spec(MISSING, ge=1)  # per level and direction, each at its own (seeded) push time
+    survive_fraction: float = spec(MISSING, gt=0, le=1)  # a level is survived when this share of its trials is
+    watch_s: float = spec(MISSING, gt=0)  # a trial fell if the env terminates before this long after the push
+    settle_s: float = spec(MISSING, ge=0)  # looping clips: pushed at a uniform time of one cycle after this
+    phase_range: List[float] = spec(MISSING, ge=0, le=1)  # non-looping clips: pushed at a uniform phase in [lo, hi]
+
+
+@dataclass
+class RobustnessCfg:
+    """scripts/bench_robustness.py: how a trained policy is perturbed and judged (conf/bench/robustness.yaml)."""
+
+    push: PushBenchCfg = field(default_factory=PushBenchCfg)
+    max_envs: int = spec(MISSING, ge=1)  # envs stepped together: trials x (direction, level) pairs per round
+    seed: int = MISSING  # draws the trials' push times (the same for every level and direction)
+
+
 @dataclass
 class Config:
     env: EnvCfg = field(default_factory=EnvCfg)
@@ -493,15 +521,15 @@ def _check_section(node: Mapping, schema: type, prefix: str, problems: list[str]
 def typed_section(node: Mapping, schema: type[T], key: str) -> T:
     """Section ``key`` of a config (``node``: a mapping or a DictConfig) as an instance of ``schema`` (of the
     schema its name picks, for a task): a :class:`ConfigError` names every wrong type, unknown or missing key and
-    value out of its field's bounds."""
+    value out of its field's bounds. ``key`` "" names the keys as they are (a config file of its own)."""
     schema = section_schema(node, schema)
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), node)
     except OmegaConfBaseException as exc:
-        where = f"{key}.{exc.full_key}" if exc.full_key else key
+        where = ".".join(part for part in (key, exc.full_key) if part) or "config"
         raise ConfigError(f"{where}: {str(exc).splitlines()[0]}") from None
     problems: list[str] = []
-    _check_section(merged, schema, f"{key}.", problems)
+    _check_section(merged, schema, f"{key}." if key else "", problems)
     if problems:
         raise ConfigError("; ".join(problems))
     return OmegaConf.to_object(merged)

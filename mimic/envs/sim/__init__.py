@@ -2,8 +2,8 @@
 that steps physics.
 
 Both backends run the same MuJoCo physics, built through Newton's ``SolverMuJoCo`` from one MJCF, behind one
-small interface (:class:`~mimic.envs.sim.backend.SimBackend`: build N characters, set PD targets, step, read the
-state, write the state of a subset, ground contacts):
+small interface (:class:`~mimic.envs.sim.backend.SimBackend`: build N characters, set PD targets and external
+wrenches, step, read the state, write the state of a subset, ground contacts):
 
 * ``mujoco_cpu.py`` (layout ``"one_world"``, CPU): MuJoCo C shards, each one world of many characters, stepped
   with ``mujoco.mj_step`` from threads.

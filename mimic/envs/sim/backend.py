@@ -50,3 +50,7 @@ class SimBackend(Protocol):
 
     def ground_contacts(self) -> torch.Tensor:
         """[N, B] bool: the body touched the ground in the last substep."""
+
+    def set_body_forces(self, wrench: torch.Tensor) -> None:
+        """External wrenches [N, B, 6] (force N, torque N m; world frame, about each body's COM), held over every
+        substep of the following steps until set again; ``write_state`` clears those of the envs it writes."""

@@ -120,6 +120,13 @@ class Shard:
         char, local = local_body_of_mj_body(self.solver, bodies)
         self.geom_char = char[self.mj_model.geom_bodyid]
         self.geom_body = local[self.mj_model.geom_bodyid]
+        # External wrenches go straight into MuJoCo's xfrc_applied (world frame, about the body's COM, as
+        # Newton's body_f), kept across mj_step: the MuJoCo body of each character's bodies, and the buffer.
+        mj_bodies = np.nonzero(char >= 0)[0]
+        self.mj_body = torch.zeros(count, bodies, dtype=torch.long)
+        self.mj_body[torch.from_numpy(char[mj_bodies]), torch.from_numpy(local[mj_bodies])] = \
+            torch.from_numpy(mj_bodies)
+        self.xfrc = torch.from_numpy(self.mj_data.xfrc_applied)  # [nbody, 6] float64, MuJoCo's own buffer
         self.contact = torch.zeros(count, bodies, dtype=torch.bool)
         self.ctrl_map = CtrlMap(self.solver, self.model, count, coords)
         self.ctrl = torch.from_numpy(self.mj_data.ctrl).view(count, -1)  # MuJoCo's own buffer (float64)
@@ -128,6 +135,10 @@ class Shard:
         """targets [n, coords - 7]; ctrl [n, actuators per character], their MuJoCo form (see CtrlMap)."""
         self.target_q[:, ROOT_COORDS:] = targets
         self.ctrl.copy_(ctrl)
+
+    def set_body_forces(self, wrench: torch.Tensor) -> None:
+        """wrench [count, bodies, 6] (force, torque; world, about each body's COM)."""
+        self.xfrc[self.mj_body] = wrench.to(torch.float64)
 
     def physics(self, substeps: int, dt: float) -> None:
         """The GIL-free part: MuJoCo's substeps (targets are constant over a policy step)."""
@@ -172,6 +183,7 @@ class Shard:
         # Warm-start and accelerations are per DoF: clearing them only for these characters is exact.
         self.mj_data.qacc_warmstart[rows_v] = 0.0
         self.mj_data.qacc[rows_v] = 0.0
+        self.xfrc[self.mj_body[local]] = 0.0
         mask = torch.zeros(self.count, dtype=torch.bool)
         mask[local] = True
         newton.eval_fk(self.model, self.state.joint_q, self.state.joint_qd, self.state, mask=wp.from_torch(mask))
@@ -227,6 +239,11 @@ class MujocoCpuBackend:
             body_rot=body_q[..., 3:],
             body_qd=self._batched("body_qd"),
         )
+
+    def set_body_forces(self, wrench: torch.Tensor) -> None:
+        wrench = wrench.cpu()
+        for shard, start in zip(self.shards, self.shard_start):
+            shard.set_body_forces(wrench[start : start + shard.count])
 
     def write_state(self, env_ids: torch.Tensor, joint_q: torch.Tensor, joint_qd: torch.Tensor) -> None:
         env_ids = env_ids.cpu()

@@ -62,6 +62,9 @@ class MujocoWarpBackend:
         self.body_q = wp.to_torch(s0.body_q).view(count, bodies, 7)
         self.body_qd = wp.to_torch(s0.body_qd).view(count, bodies, 6)
         self.target_q = wp.to_torch(self.control.joint_target_q).view(count, coords)
+        # External wrenches: every substep hands its input state's body_f to MuJoCo-Warp's xfrc_applied, and the
+        # substeps alternate the two states, so both hold them.
+        self.body_f = tuple(wp.to_torch(s.body_f).view(count, bodies, 6) for s in self.states)
         self.contact_wp = wp.zeros((count, bodies), dtype=wp.bool, device=device)
         self.contact = wp.to_torch(self.contact_wp)
         _, local = local_body_of_mj_body(self.solver, bodies)
@@ -103,6 +106,10 @@ class MujocoWarpBackend:
     def set_targets(self, joint_target_q: torch.Tensor) -> None:
         self.target_q[:, ROOT_COORDS:] = joint_target_q
 
+    def set_body_forces(self, wrench: torch.Tensor) -> None:
+        for body_f in self.body_f:
+            body_f.copy_(wrench)
+
     def step(self) -> None:
         if self.graph is not None:
             wp.capture_launch(self.graph)
@@ -125,6 +132,8 @@ class MujocoWarpBackend:
             joint_q[:, :3] += self.origins[env_ids]
         self.joint_q[env_ids] = joint_q.to(self.joint_q)
         self.joint_qd[env_ids] = joint_qd.to(self.joint_qd)
+        for body_f in self.body_f:
+            body_f[env_ids] = 0.0
         self.world_mask.zero_()
         self.world_mask[env_ids] = True
         mask = wp.from_torch(self.world_mask)

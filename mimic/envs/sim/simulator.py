@@ -83,8 +83,14 @@ class Simulator:
         hinge: angle)."""
         self.backend.set_targets(joint_target_q)
 
+    def set_body_forces(self, wrench: torch.Tensor) -> None:
+        """External wrenches [N, num_bodies, 6]: force (N) and torque (N m) in the world frame about each body's
+        COM, acting over every substep from the next :meth:`step` on until set again (zeros: none, the default);
+        :meth:`reset_envs` clears those of the envs it resets."""
+        self.backend.set_body_forces(wrench)
+
     def step(self) -> None:
-        """``substeps`` physics steps of ``sim_dt`` with the current targets."""
+        """``substeps`` physics steps of ``sim_dt`` with the current targets (and external wrenches)."""
         self.backend.step()
 
     # ---------------------------------------------------------------- state io

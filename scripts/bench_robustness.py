@@ -1,0 +1,172 @@
+"""DeepMimic's robustness test (paper sec. 10) of a trained policy: pushes of 0.2 s on the pelvis, forward,
+backward, left and right in the character's heading frame, the force raised in steps until the policy falls.
+
+    python scripts/bench_robustness.py run=DIR [checkpoint=FILE] [KEY=VALUE ...] [--device cuda] [--out FILE]
+                                       [--video [FILE]] [--card NAME] [--debug]
+
+``KEY=VALUE`` overrides conf/bench/robustness.yaml (its comments say what each key means), e.g. ``push.trials=32
+push.force_step=25 max_envs=2048 push.directions=[forward,left]``. The push is a force on the root body held over
+every physics substep of its window (``mimic.envs.push_force``), not a velocity jump; a trial falls when the env's
+early termination fires within ``push.watch_s`` after the push (``mimic.algos.robustness``). All trials of a round
+run batched in one env of ``max_envs`` rows (on a GPU, raise it: more levels per round).
+
+Prints a markdown table for the run's skill: per direction the largest force survived by ``push.survive_fraction``
+of the trials of every level up to it, and every level's survival; appends it to ``--out`` (default
+benchmarks/ROBUSTNESS.md) under a heading naming the run and ``--card``. ``--video`` writes an MP4 of the survived
+push of the largest force in the first direction (default ``<run>/robustness_push.mp4``; the reference as a ghost).
+A missing or damaged run or checkpoint, or a bad key, is one line on stderr and exit status 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from mimic.cli import one_line_errors, take_debug_flag  # noqa: E402
+
+CONF = ROOT / "conf" / "bench" / "robustness.yaml"
+DEFAULT_OUT = ROOT / "benchmarks" / "ROBUSTNESS.md"
+VIDEO_NAME = "robustness_push.mp4"
+# A trial ends when its watch does; the env's own time limit must never end one first.
+TRIAL_TIME_LIMIT_S = 3600.0
+
+
+def parse(argv: list[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("pairs", nargs="*", metavar="KEY=VALUE",
+                        help="run=DIR or checkpoint=FILE, and overrides of conf/bench/robustness.yaml")
+    parser.add_argument("--device", default="cpu", help="cpu | cuda")
+    parser.add_argument("--out", default=str(DEFAULT_OUT), help="markdown file the table is appended to")
+    parser.add_argument("--video", nargs="?", const="", default=None, metavar="FILE",
+                        help=f"write an MP4 of a survived push (default <run>/{VIDEO_NAME})")
+    parser.add_argument("--card", default="this machine", help="the device, named in --out")
+    args = parser.parse_args(argv)
+    malformed = [p for p in args.pairs if "=" not in p]
+    if malformed:
+        parser.error(f"expected KEY=VALUE, got {malformed[0]!r}")
+    pairs = dict(p.split("=", 1) for p in args.pairs)
+    args.source = pairs.pop("checkpoint", None) or pairs.pop("run", None)
+    pairs.pop("run", None)
+    if args.source is None:
+        parser.error("bench_robustness needs run=<dir> or checkpoint=<file>")
+    args.overrides = [f"{k}={v}" for k, v in pairs.items()]
+    return args
+
+
+def bench_config(overrides: list[str]):
+    """conf/bench/robustness.yaml with ``overrides``, typed and checked (mimic.config.RobustnessCfg)."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    from mimic.config import RobustnessCfg, typed_section
+    from mimic.errors import ConfigError
+
+    try:
+        node = OmegaConf.merge(OmegaConf.load(CONF), OmegaConf.from_dotlist(overrides))
+    except OmegaConfBaseException as exc:
+        raise ConfigError(f"bench override: {str(exc).splitlines()[0]}") from None
+    return typed_section(node, RobustnessCfg, "")
+
+
+def _force(value: float, exhausted: bool, step: float) -> str:
+    if exhausted:
+        return f">= {value:g} (the last level)"
+    return f"{value:g}" if value > 0 else f"< {step:g}"
+
+
+def push_table(search, cfg, title: str) -> list[str]:
+    """Markdown lines: the largest force per direction, then every level's survived fraction."""
+    push = cfg.push
+    directions = list(push.directions)
+    watched = "n/a" if math.isnan(search.watched_s) else f"{search.watched_s:.2f} s"
+    rows = [title, "",
+            f"Pushes of {push.duration_s:g} s on the root (pelvis), in the heading frame at the push's start; "
+            f"{search.trials} trials per level at seeded push times (seed {cfg.seed}); a trial falls when early "
+            f"termination ends it within {push.watch_s:g} s after the push (mean watch of the survivors from the "
+            f"push's start: {watched}). Unpushed, {search.unpushed:.2f} of the trials survive the same watch.", "",
+            f"| direction | largest force survived (N; every level up to it by >= {push.survive_fraction:g} of "
+            "the trials) |", "|---|---|"]
+    rows += [f"| {d} | {_force(search.largest[d], search.exhausted[d], push.force_step)} |" for d in directions]
+    forces = sorted({f for d in directions for f, _ in search.levels[d]})
+    by_level = {d: dict(search.levels[d]) for d in directions}
+    rows += ["", "| force (N) | " + " | ".join(directions) + " |", "|---" * (len(directions) + 1) + "|"]
+    for force in forces:
+        cells = [f"{by_level[d][force]:.2f}" if force in by_level[d] else "-" for d in directions]
+        rows.append(f"| {force:g} | " + " | ".join(cells) + " |")
+    return rows
+
+
+def write_video(env, video, out: Path, hz: float, window: int) -> str:
+    from mimic.render import render_video
+
+    frames = len(video.sim_q)
+    captions = [f"push {video.force:g} N {video.direction}" if video.start_step < t <= video.start_step + window
+                else "" for t in range(frames)]
+    result = render_video(env.character.mjcf_path, video.sim_q, out, fps=int(round(hz)), ghost_joint_q=video.ref_q,
+                          captions=captions)
+    return f"video: `{result.path}` ({video.force:g} N {video.direction}, survived; {result.frames} frames, " \
+           f"backend {result.backend})"
+
+
+def append_section(out: Path, text: str) -> None:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out, "a") as f:
+        f.write("\n" + text)
+    print(f"appended to {out}")
+
+
+def main(argv: list[str] | None = None) -> dict:
+    args = parse(sys.argv[1:] if argv is None else argv)
+    source = Path(args.source)
+    if not source.exists():  # before torch loads: a typo costs no wait
+        raise FileNotFoundError(f"no run directory or checkpoint at {source}")
+    cfg = bench_config(args.overrides)
+
+    from mimic.algos.policy_io import load_policy, saved_config
+    from mimic.algos.robustness import check_push_config, push_search
+    from mimic.envs.factory import make_env
+
+    run_cfg = saved_config(source)
+    check_push_config(cfg.push, float(run_cfg.env.policy_hz))  # before the env is built: a bad value costs no wait
+    run_cfg.env.device = args.device
+    run_cfg.env.eval_horizon_s = TRIAL_TIME_LIMIT_S
+    trials = int(cfg.push.trials)
+    num_envs = max(1, int(cfg.max_envs) // trials) * trials
+    env = make_env(run_cfg, num_envs=num_envs, eval_mode=True, seed=int(run_cfg.seed))
+    try:
+        policy = load_policy(source, env)
+        print(f"checkpoint {policy.checkpoint} (iteration {policy.iteration}, {policy.samples} samples); "
+              f"{num_envs} envs on {args.device}")
+        search = push_search(env, policy.actor, cfg.push, int(cfg.seed),
+                             video_direction=cfg.push.directions[0] if args.video is not None else None,
+                             progress=lambda text: print(f"  {text}", flush=True))
+        run_dir = source if source.is_dir() else source.parent.parent
+        skill = f"{run_cfg.character.name} {run_cfg.skill.name}"
+        title = (f"### {skill}: `{source}` (iteration {policy.iteration}, {policy.samples / 1e6:.2f}M samples; "
+                 f"measured by `scripts/bench_robustness.py` on {args.card})")
+        rows = push_table(search, cfg, title)
+        video_path = None
+        if args.video is not None:
+            if search.video is None:
+                rows.append(f"\nno video: no push {cfg.push.directions[0]} was survived")
+            else:
+                video_path = Path(args.video or run_dir / VIDEO_NAME)
+                rows.append("\n" + write_video(env, search.video, video_path, env.settings.policy_hz,
+                                               search.window_steps))
+    finally:
+        env.close()
+    text = "\n".join(rows) + "\n"
+    print(text)
+    append_section(Path(args.out), text)
+    return {"search": search, "table": text, "out": Path(args.out), "video": video_path}
+
+
+if __name__ == "__main__":
+    sys.argv = take_debug_flag(sys.argv)
+    with one_line_errors():
+        main()
