@@ -54,3 +54,17 @@ class SimBackend(Protocol):
     def set_body_forces(self, wrench: torch.Tensor) -> None:
         """External wrenches [N, B, 6] (force N, torque N m; world frame, about each body's COM), held over every
         substep of the following steps until set again; ``write_state`` clears those of the envs it writes."""
+
+    def gravity(self) -> np.ndarray:
+        """[3] m/s^2."""
+
+    # Only for a backend built with a ball (ball.py: the last body of every env's copy).
+    def read_ball(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """([N, 3] env-local centre, [N, 3] linear velocity) of every env's ball."""
+
+    def write_ball(self, mask: torch.Tensor, pos: torch.Tensor, vel: torch.Tensor) -> None:
+        """Set the balls where ``mask`` [N] is true to ``pos`` [N, 3] (env-local), ``vel`` [N, 3], not spinning;
+        leave everything else untouched."""
+
+    def ball_ground_contacts(self) -> torch.Tensor:
+        """[N] bool: the ball touched the ground in the last substep."""
