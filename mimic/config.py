@@ -419,12 +419,22 @@ class CompositeCfg:
 
 
 PUSH_DIRECTIONS = ("forward", "backward", "left", "right")  # in the character's heading frame
+ROBUSTNESS_TESTS = ("push", "projectile")
+
+
+@dataclass
+class TrialTimingCfg:
+    """When a robustness trial is perturbed and how long it is watched (conf/bench/robustness.yaml)."""
+
+    watch_s: float = spec(MISSING, gt=0)  # a trial fell if the env terminates before this long after the perturbation
+    settle_s: float = spec(MISSING, ge=0)  # looping clips: perturbed at a uniform time of one cycle after this
+    phase_range: List[float] = spec(MISSING, ge=0, le=1)  # non-looping clips: perturbed at a uniform phase in here
 
 
 @dataclass
 class PushBenchCfg:
-    """Pushes of DeepMimic's robustness test (sec. 10; conf/bench/robustness.yaml, scripts/bench_robustness.py): a
-    force on the root body for ``duration_s``, raised level by level until the policy falls."""
+    """Pushes of DeepMimic's robustness test (sec. 10; scripts/bench_robustness.py): a force on the root body for
+    ``duration_s``, raised level by level until the policy falls."""
 
     duration_s: float = spec(MISSING, gt=0)  # how long each push lasts (a whole number of policy steps)
     force_step: float = spec(MISSING, gt=0)  # N: the levels are force_step, 2 force_step, ... up to max_force
@@ -432,18 +442,31 @@ class PushBenchCfg:
     directions: List[str] = spec(MISSING, choices=PUSH_DIRECTIONS)  # each searched on its own
     trials: int = spec(MISSING, ge=1)  # per level and direction, each at its own (seeded) push time
     survive_fraction: float = spec(MISSING, gt=0, le=1)  # a level is survived when this share of its trials is
-    watch_s: float = spec(MISSING, gt=0)  # a trial fell if the env terminates before this long after the push
-    settle_s: float = spec(MISSING, ge=0)  # looping clips: pushed at a uniform time of one cycle after this
-    phase_range: List[float] = spec(MISSING, ge=0, le=1)  # non-looping clips: pushed at a uniform phase in [lo, hi]
+
+
+@dataclass
+class ProjectileBenchCfg:
+    """Balls thrown at the character (DeepMimic sec. 10; mimic.envs.projectile): the share of hits survived."""
+
+    radius: float = spec(MISSING, gt=0)  # m
+    mass: float = spec(MISSING, gt=0)  # kg
+    speeds: List[float] = spec(MISSING, gt=0)  # m/s, horizontal: one row of the table each
+    distance: float = spec(MISSING, gt=0)  # m from the aimed body, horizontally, at the throw
+    aim_body: str = MISSING  # body of the character the balls are aimed at
+    azimuth_range_deg: List[float] = MISSING  # heading frame, 0 = from the front, 90 = from the left: drawn in here
+    trials: int = spec(MISSING, ge=1)  # per speed, each at its own (seeded) time and direction
 
 
 @dataclass
 class RobustnessCfg:
     """scripts/bench_robustness.py: how a trained policy is perturbed and judged (conf/bench/robustness.yaml)."""
 
+    tests: List[str] = spec(MISSING, choices=ROBUSTNESS_TESTS)  # which perturbations to run
+    timing: TrialTimingCfg = field(default_factory=TrialTimingCfg)
     push: PushBenchCfg = field(default_factory=PushBenchCfg)
-    max_envs: int = spec(MISSING, ge=1)  # envs stepped together: trials x (direction, level) pairs per round
-    seed: int = MISSING  # draws the trials' push times (the same for every level and direction)
+    projectile: ProjectileBenchCfg = field(default_factory=ProjectileBenchCfg)
+    max_envs: int = spec(MISSING, ge=1)  # envs stepped together: trials x jobs per round
+    seed: int = MISSING  # draws the trials' times (the same for every level and direction) and throw directions
 
 
 @dataclass

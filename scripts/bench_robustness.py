@@ -1,20 +1,24 @@
 """DeepMimic's robustness test (paper sec. 10) of a trained policy: pushes of 0.2 s on the pelvis, forward,
-backward, left and right in the character's heading frame, the force raised in steps until the policy falls.
+backward, left and right in the character's heading frame, the force raised in steps until the policy falls; and
+balls thrown at its torso, the share of hits it survives.
 
     python scripts/bench_robustness.py run=DIR [checkpoint=FILE] [KEY=VALUE ...] [--device cuda] [--out FILE]
                                        [--video [FILE]] [--card NAME] [--debug]
 
 ``KEY=VALUE`` overrides conf/bench/robustness.yaml (its comments say what each key means), e.g. ``push.trials=32
-push.force_step=25 max_envs=2048 push.directions=[forward,left]``. The push is a force on the root body held over
-every physics substep of its window (``mimic.envs.push_force``), not a velocity jump; a trial falls when the env's
-early termination fires within ``push.watch_s`` after the push (``mimic.algos.robustness``). All trials of a round
-run batched in one env of ``max_envs`` rows (on a GPU, raise it: more levels per round).
+push.force_step=25 max_envs=2048 push.directions=[forward,left] tests=[push]``. The push is a force on the root
+body held over every physics substep of its window (``mimic.envs.push_force``), not a velocity jump; the balls
+(``mimic.envs.projectile``) are simulated bodies that hit the character, in separate MuJoCo-Warp worlds (the
+``worlds`` layout, also on the CPU, where it is slower). A trial falls when the env's early termination fires within
+``timing.watch_s`` after the perturbation (``mimic.algos.robustness``). All trials of a round run batched in one env
+of ``max_envs`` rows (on a GPU, raise it: more levels per round).
 
-Prints a markdown table for the run's skill: per direction the largest force survived by ``push.survive_fraction``
-of the trials of every level up to it, and every level's survival; appends it to ``--out`` (default
-benchmarks/ROBUSTNESS.md) under a heading naming the run and ``--card``. ``--video`` writes an MP4 of the survived
-push of the largest force in the first direction (default ``<run>/robustness_push.mp4``; the reference as a ghost).
-A missing or damaged run or checkpoint, or a bad key, is one line on stderr and exit status 1.
+Prints a markdown table per test for the run's skill: per push direction the largest force survived by
+``push.survive_fraction`` of the trials of every level up to it, and every level's survival; per ball speed the
+hits and the share of them survived. Appends them to ``--out`` (default benchmarks/ROBUSTNESS.md) under a heading
+naming the run and ``--card``. ``--video`` writes an MP4 of the survived push of the largest force in the first
+direction (default ``<run>/robustness_push.mp4``; the reference as a ghost). A missing or damaged run or
+checkpoint, or a bad key, is one line on stderr and exit status 1.
 """
 
 from __future__ import annotations
@@ -79,16 +83,15 @@ def _force(value: float, exhausted: bool, step: float) -> str:
     return f"{value:g}" if value > 0 else f"< {step:g}"
 
 
-def push_table(search, cfg, title: str) -> list[str]:
+def push_table(search, cfg) -> list[str]:
     """Markdown lines: the largest force per direction, then every level's survived fraction."""
     push = cfg.push
     directions = list(push.directions)
     watched = "n/a" if math.isnan(search.watched_s) else f"{search.watched_s:.2f} s"
-    rows = [title, "",
-            f"Pushes of {push.duration_s:g} s on the root (pelvis), in the heading frame at the push's start; "
+    rows = [f"Pushes of {push.duration_s:g} s on the root (pelvis), in the heading frame at the push's start; "
             f"{search.trials} trials per level at seeded push times (seed {cfg.seed}); a trial falls when early "
-            f"termination ends it within {push.watch_s:g} s after the push (mean watch of the survivors from the "
-            f"push's start: {watched}). Unpushed, {search.unpushed:.2f} of the trials survive the same watch.", "",
+            f"termination ends it within {cfg.timing.watch_s:g} s after the push (mean watch of the survivors from "
+            f"the push's start: {watched}). Unpushed, {search.unpushed:.2f} of the trials survive the same watch.", "",
             f"| direction | largest force survived (N; every level up to it by >= {push.survive_fraction:g} of "
             "the trials) |", "|---|---|"]
     rows += [f"| {d} | {_force(search.largest[d], search.exhausted[d], push.force_step)} |" for d in directions]
@@ -99,6 +102,24 @@ def push_table(search, cfg, title: str) -> list[str]:
         cells = [f"{by_level[d][force]:.2f}" if force in by_level[d] else "-" for d in directions]
         rows.append(f"| {force:g} | " + " | ".join(cells) + " |")
     return rows
+
+
+def _share(part: int, whole: int) -> str:
+    return f"{part / whole:.2f} ({part}/{whole})" if whole else "- (0/0)"
+
+
+def projectile_table(rows, cfg) -> list[str]:
+    """Markdown lines: per speed, the balls that hit and the share of those the policy survived."""
+    p = cfg.projectile
+    lo, hi = p.azimuth_range_deg
+    lines = [f"Balls of {p.mass:g} kg (radius {p.radius:g} m) thrown from {p.distance:g} m at the {p.aim_body}, from "
+             f"directions drawn in [{lo:g}, {hi:g}] deg of the heading frame (0: the front, 90: the left) at seeded "
+             f"times (seed {cfg.seed}), aimed where it will be; a hit is survived when early termination does not end "
+             f"the trial within {cfg.timing.watch_s:g} s after the ball's flight (distance / speed).", "",
+             "| ball speed (m/s) | hits / thrown | hits survived | misses survived |", "|---|---|---|---|"]
+    lines += [f"| {r.speed:g} | {r.hits}/{r.thrown} | {_share(r.hits_survived, r.hits)} | "
+              f"{_share(r.misses_survived, r.thrown - r.hits)} |" for r in rows]
+    return lines
 
 
 def write_video(env, video, out: Path, hz: float, window: int) -> str:
@@ -128,42 +149,61 @@ def main(argv: list[str] | None = None) -> dict:
     cfg = bench_config(args.overrides)
 
     from mimic.algos.policy_io import load_policy, saved_config
-    from mimic.algos.robustness import check_push_config, push_search
+    from mimic.algos.robustness import check_config, projectile_trials, push_search
+    from mimic.envs.character import load_character
     from mimic.envs.factory import make_env
+    from mimic.envs.sim.ball import Ball
 
     run_cfg = saved_config(source)
-    check_push_config(cfg.push, float(run_cfg.env.policy_hz))  # before the env is built: a bad value costs no wait
+    # Before an env is built: a bad value costs no wait.
+    check_config(cfg, float(run_cfg.env.policy_hz), load_character(run_cfg.character).body_names)
     run_cfg.env.device = args.device
     run_cfg.env.eval_horizon_s = TRIAL_TIME_LIMIT_S
-    trials = int(cfg.push.trials)
-    num_envs = max(1, int(cfg.max_envs) // trials) * trials
-    env = make_env(run_cfg, num_envs=num_envs, eval_mode=True, seed=int(run_cfg.seed))
-    try:
+    run_dir = source if source.is_dir() else source.parent.parent
+    progress = lambda text: print(f"  {text}", flush=True)  # noqa: E731
+    result = {"search": None, "projectiles": None, "video": None}
+    sections = []
+
+    def build(trials: int, ball=None):
+        num_envs = max(1, int(cfg.max_envs) // trials) * trials
+        env = make_env(run_cfg, num_envs=num_envs, eval_mode=True, seed=int(run_cfg.seed), ball=ball)
         policy = load_policy(source, env)
         print(f"checkpoint {policy.checkpoint} (iteration {policy.iteration}, {policy.samples} samples); "
-              f"{num_envs} envs on {args.device}")
-        search = push_search(env, policy.actor, cfg.push, int(cfg.seed),
-                             video_direction=cfg.push.directions[0] if args.video is not None else None,
-                             progress=lambda text: print(f"  {text}", flush=True))
-        run_dir = source if source.is_dir() else source.parent.parent
-        skill = f"{run_cfg.character.name} {run_cfg.skill.name}"
-        title = (f"### {skill}: `{source}` (iteration {policy.iteration}, {policy.samples / 1e6:.2f}M samples; "
-                 f"measured by `scripts/bench_robustness.py` on {args.card})")
-        rows = push_table(search, cfg, title)
-        video_path = None
-        if args.video is not None:
-            if search.video is None:
-                rows.append(f"\nno video: no push {cfg.push.directions[0]} was survived")
-            else:
-                video_path = Path(args.video or run_dir / VIDEO_NAME)
-                rows.append("\n" + write_video(env, search.video, video_path, env.settings.policy_hz,
+              f"{num_envs} envs on {args.device}, layout {env.sim.layout}")
+        return env, policy
+
+    if "push" in cfg.tests:
+        env, policy = build(int(cfg.push.trials))
+        try:
+            video_direction = cfg.push.directions[0] if args.video is not None else None
+            search = push_search(env, policy.actor, cfg.push, cfg.timing, int(cfg.seed), video_direction, progress)
+            rows = push_table(search, cfg)
+            if video_direction is not None and search.video is None:
+                rows.append(f"\nno video: no push {video_direction} was survived")
+            elif video_direction is not None:
+                result["video"] = Path(args.video or run_dir / VIDEO_NAME)
+                rows.append("\n" + write_video(env, search.video, result["video"], env.settings.policy_hz,
                                                search.window_steps))
-    finally:
-        env.close()
-    text = "\n".join(rows) + "\n"
+        finally:
+            env.close()
+        result["search"] = search
+        sections.append(rows)
+    if "projectile" in cfg.tests:
+        p = cfg.projectile
+        run_cfg.env.layout = "worlds"  # only separate worlds keep each ball off the other envs' characters
+        env, policy = build(int(p.trials), Ball(float(p.radius), float(p.mass), hits_character=True))
+        try:
+            result["projectiles"] = projectile_trials(env, policy.actor, p, cfg.timing, int(cfg.seed), progress)
+        finally:
+            env.close()
+        sections.append(projectile_table(result["projectiles"], cfg))
+
+    title = (f"### {run_cfg.character.name} {run_cfg.skill.name}: `{source}` (iteration {policy.iteration}, "
+             f"{policy.samples / 1e6:.2f}M samples; measured by `scripts/bench_robustness.py` on {args.card})")
+    text = "\n\n".join("\n".join(rows) for rows in [[title], *sections]) + "\n"
     print(text)
     append_section(Path(args.out), text)
-    return {"search": search, "table": text, "out": Path(args.out), "video": video_path}
+    return {**result, "table": text, "out": Path(args.out)}
 
 
 if __name__ == "__main__":

@@ -10,15 +10,15 @@ import pytest
 import torch
 
 from mimic.algos.checkpoint import CheckpointError
-from mimic.algos.robustness import Job, force_levels, largest_survived, next_round, push_start_steps
+from mimic.algos.robustness import Job, force_levels, largest_survived, next_round, trial_start_steps
 from mimic.cli import script_main
 from mimic.errors import ConfigError
 from tests.tiny_run import write_run
 
 # Trials pushed early in the walk (seed 1 draws push times of 0.07-0.3 s) and watched briefly: the untrained policy
 # (its last layer is zero, so it plays the reference pose through the PD drives) stands that long unpushed.
-BENCH = ["push.trials=4", "push.force_step=500", "push.max_force=1500", "max_envs=16", "push.settle_s=0",
-         "push.watch_s=0.3", "seed=1"]
+BENCH = ["push.trials=4", "push.force_step=500", "push.max_force=1500", "max_envs=16", "timing.settle_s=0",
+         "timing.watch_s=0.3", "seed=1", "projectile.trials=4", "projectile.speeds=[15,30]"]
 
 
 @pytest.fixture(scope="module")
@@ -51,11 +51,11 @@ def test_push_times_cover_a_cycle_of_a_looping_clip_and_a_phase_range_of_one_tha
     cfg = SimpleNamespace(settle_s=0.5, phase_range=[0.25, 0.75])
     clips = torch.tensor([0, 0, 1, 1, 1])
     u = torch.tensor([0.0, 0.9, 0.0, 0.5, 1.0])
-    start = push_start_steps(library, clips, u, cfg, policy_hz=30, window=6)
+    start = trial_start_steps(library, clips, u, cfg, policy_hz=30, window=6)
     # looping: 0.5 s + u * 1 s; once: (0.25 + 0.5 u) * 2 s, at most 2 s - the window (54 steps)
     assert start.tolist() == [15, 42, 15, 30, 45]
-    assert push_start_steps(library, clips, u, SimpleNamespace(settle_s=0.5, phase_range=[1.0, 1.0]), 30,
-                            6).tolist()[2:] == [54, 54, 54]
+    assert trial_start_steps(library, clips, u, SimpleNamespace(settle_s=0.5, phase_range=[1.0, 1.0]), 30,
+                             6).tolist()[2:] == [54, 54, 54]
 
 
 def test_bad_run_or_keys_are_one_clear_error(run, tmp_path):
@@ -68,11 +68,15 @@ def test_bad_run_or_keys_are_one_clear_error(run, tmp_path):
         bench()([f"run={run}", "push.trails=3"])
     with pytest.raises(ConfigError, match="whole number of policy steps"):
         bench()([f"run={run}", "push.duration_s=0.25"])
+    with pytest.raises(ConfigError, match="aim_body='belly'"):
+        bench()([f"run={run}", "projectile.aim_body=belly"])
+    with pytest.raises(ConfigError, match="tests="):
+        bench()([f"run={run}", "tests=[jump]"])
     with pytest.raises(SystemExit):
         bench()(["push.trials=3"])  # no run
 
 
-def test_the_script_measures_pushes_and_writes_the_table_and_a_video(run, tmp_path):
+def test_the_script_measures_pushes_and_balls_and_writes_the_tables_and_a_video(run, tmp_path):
     out, video = tmp_path / "ROBUSTNESS.md", tmp_path / "push.mp4"
     result = bench()([f"run={run}", *BENCH, "--out", str(out), "--video", str(video)])
     search = result["search"]
@@ -91,8 +95,16 @@ def test_the_script_measures_pushes_and_writes_the_table_and_a_video(run, tmp_pa
         cell = f">= {largest:g} (the last level)" if search.exhausted[direction] else \
             (f"{largest:g}" if largest else "< 500")
         assert f"| {direction} | {cell} |" in result["table"]
+    # Balls of 2 kg at 15 and 30 m/s, aimed at the walking character's chest from all round: they hit it.
+    balls = result["projectiles"]
+    assert [row.speed for row in balls] == [15.0, 30.0] and all(row.thrown == 4 for row in balls)
+    assert all(row.hits >= 3 and row.hits_survived <= row.hits for row in balls)
+    for row in balls:
+        survived = f"{row.hits_survived / row.hits:.2f} ({row.hits_survived}/{row.hits})"
+        assert f"| {row.speed:g} | {row.hits}/4 | {survived} |" in result["table"]
     text = out.read_text()
     assert text.count("### humanoid walk") == 1 and "| force (N) | forward | backward | left | right |" in text
+    assert "| ball speed (m/s) | hits / thrown | hits survived | misses survived |" in text
     assert text.strip() == result["table"].strip()
     assert result["video"] == video and search.video is not None and search.video.direction == "forward"
     frames = iio.imread(video)

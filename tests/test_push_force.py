@@ -1,5 +1,6 @@
-"""Pushes of the robustness test (mimic.envs.push_force): a force on the root body only, over its window only, in
-the heading frame; through the simulator's external wrenches on both backends."""
+"""Perturbations of the robustness test: pushes (mimic.envs.push_force), a force on the root body only, over its
+window only, in the heading frame, through the simulator's external wrenches on both backends; and balls thrown at
+the character (mimic.envs.projectile), aimed, told hit from missed, and handing over their momentum."""
 
 from __future__ import annotations
 
@@ -8,7 +9,9 @@ import math
 import pytest
 import torch
 
+from mimic.envs.projectile import BallLauncher, aim_velocity, flight_steps, launch_points
 from mimic.envs.push_force import PushSchedule, direction_vectors, heading_to_world, root_wrench, window_steps
+from mimic.envs.sim.ball import Ball
 from mimic.errors import ConfigError
 from mimic.motion.rotations import quat_from_rotvec, quat_mul
 from tests.test_sim import CH, make
@@ -118,3 +121,83 @@ def test_the_wrench_lands_on_the_pushed_body():
     rise = states[0].body_pos[0, :, 2] - start  # all fall alike under gravity; the pushed hand rises above them
     assert rise[hand] - rise[0] > 0.005 and int(rise.argmax()) == hand
     torch.testing.assert_close(states[0].body_pos, states[1].body_pos, atol=2e-4, rtol=0)
+
+
+# ------------------------------------------------------------------ balls thrown at the character (projectile.py)
+
+
+def test_a_ball_is_aimed_from_the_heading_frame_onto_where_its_target_will_be():
+    target = torch.tensor([[1.0, 2.0, 1.2], [0.0, 0.0, 1.0]])
+    facing_y = yaw(math.pi / 2).expand(2, 4)
+    start = launch_points(target, facing_y, torch.tensor([0.0, math.pi / 2]), 2.5)
+    # From the front of a character facing +y: +y of it; from its left: -x of it; at its height.
+    torch.testing.assert_close(start, torch.tensor([[1.0, 4.5, 1.2], [-2.5, 0.0, 1.0]]), atol=1e-6, rtol=0)
+    gravity = torch.tensor([0.0, 0.0, -9.81])
+    target_vel = torch.tensor([[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    speed = torch.tensor([10.0, 5.0])
+    vel = aim_velocity(start, target, target_vel, speed, gravity)
+    flight = 2.5 / speed
+    arrival = start + vel * flight[:, None] + 0.5 * gravity * flight[:, None] ** 2
+    torch.testing.assert_close(arrival, target + target_vel * flight[:, None], atol=1e-5, rtol=0)
+    assert float(vel[1, :2].norm()) == pytest.approx(5.0)  # a still target: the horizontal speed asked for
+    assert flight_steps(2.5, torch.tensor([10.0, 5.0, 0.0]), 1 / 30).tolist() == [8, 15, 0]
+
+
+class _FlightLog:
+    """A stand-in simulator whose ball follows a scripted path: what BallLauncher.after_step reads."""
+
+    gravity, sim_dt, substeps = torch.tensor([0.0, 0.0, -10.0]), 0.05, 2  # steps of 0.1 s
+
+    def __init__(self, pos, vel, ground):
+        self.pos, self.vel, self.ground = pos, vel, ground
+
+    def ball_state(self):
+        return self.pos, self.vel
+
+    def ball_ground_contacts(self):
+        return self.ground
+
+
+def test_a_hit_is_a_departure_from_free_flight_above_the_ground():
+    # env 0 flies freely; env 1 is stopped by something 1 m up (its character); env 2 is stopped on the ground.
+    launcher = BallLauncher(torch.tensor([5.0, 5.0, 5.0]), torch.zeros(3), torch.zeros(3, dtype=torch.long), 2.5,
+                            aim_body=2, radius=0.1, policy_dt=0.1)
+    launcher.flying[:] = True
+    launcher.last_vel = torch.tensor([[5.0, 0.0, 1.0]]).expand(3, 3).clone()
+    free = [5.0, 0.0, 0.0]  # one step of gravity later
+    sim = _FlightLog(torch.tensor([[1.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 0.0, 0.1]]),
+                     torch.tensor([free, [-1.0, 0.0, 0.0], [5.0, 0.0, 3.0]]), torch.tensor([False, False, True]))
+    launcher.after_step(0, sim)
+    assert launcher.hit.tolist() == [False, True, False]
+    assert launcher.flying.tolist() == [True, False, False]  # a ball that struck anything flies no more
+
+
+def test_a_thrown_ball_hits_its_character_and_hands_it_its_momentum():
+    """In the air (no ground), only gravity acts from outside on character + ball: the momentum the ball loses
+    against free flight is the momentum its character gains against an unhit twin. The twin's ball, not thrown,
+    stays parked and never counts as a hit."""
+    ball = Ball(radius=0.1, mass=2.0, hits_character=True)
+    sim = make(2, layout="worlds", ball=ball)
+    airborne(sim, 0.0)
+    speed = torch.tensor([15.0, 0.0])
+    launcher = BallLauncher(speed, torch.zeros(2), torch.zeros(2, dtype=torch.long), 2.5,
+                            aim_body=CH.body_index("chest"), radius=ball.radius, policy_dt=sim.sim_dt * sim.substeps)
+    live = torch.ones(2, dtype=torch.bool)
+    launcher.before_step(0, sim, live)
+    thrown_vel = sim.ball_state()[1][0].clone()
+    mass = float(sim.skeleton.total_mass)
+    steps = int(launcher.steps[0]) + 2
+    for step in range(steps):
+        if step:
+            launcher.before_step(step, sim, live)
+        sim.step()
+        launcher.after_step(step, sim)
+    assert launcher.hit.tolist() == [True, False]
+    t = steps * sim.sim_dt * sim.substeps
+    ball_lost = ball.mass * (sim.ball_state()[1][0] - (thrown_vel + sim.gravity * t))
+    state = sim.get_state()
+    character_gained = (state.com_vel[0] - state.com_vel[1]) * mass
+    assert float(ball_lost.norm()) > 10.0  # most of its 30 kg m/s
+    torch.testing.assert_close(character_gained, -ball_lost, atol=0.05 * float(ball_lost.norm()), rtol=0)
+    with pytest.raises(ValueError, match="needs layout 'worlds'"):
+        make(1, layout="one_world", ball=ball)

@@ -11,6 +11,7 @@ from omegaconf import DictConfig
 from mimic.config import EnvCfg, RewardCfg, SkillCfg, TaskCfg, TerrainCfg, typed_section
 from mimic.envs.character import Character, load_character
 from mimic.envs.mimic_env import MimicEnv
+from mimic.envs.sim.ball import Ball
 from mimic.envs.tasks import make_task
 from mimic.envs.tasks.base import ClipSelector
 from mimic.envs.tasks.skill_selector import require_root_relative_reward
@@ -51,12 +52,12 @@ def build_library(character: Character, clip_files: list[Path], device: str) -> 
 
 
 def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: bool = False,
-             seed: int | None = None) -> MimicEnv:
+             seed: int | None = None, ball: Ball | None = None) -> MimicEnv:
     """The training env of ``cfg`` or, with ``eval_mode``, its evaluation twin: no RSI, every episode from the
     clip start, episodes as long as the evaluation horizon, ET as configured (so a fall ends the episode). Each
     section of ``cfg`` is checked against its schema (mimic.config). The terrain (``cfg.terrain``; none or
     ``flat``: the plane) is drawn from the env's seed, so evaluation envs (seed + 1) walk strips training never
-    saw."""
+    saw. ``ball``: a ball in every env besides the config's (``MimicEnv``)."""
     env_cfg = typed_section(cfg["env"], EnvCfg, "env")
     if num_envs is not None:
         env_cfg = dataclasses.replace(env_cfg, num_envs=int(num_envs))
@@ -82,4 +83,4 @@ def make_env(cfg: DictConfig | Mapping, num_envs: int | None = None, eval_mode: 
     return MimicEnv(character, library, reward_cfg, env_cfg,
                     seed=seed, task=task, task_weights=weights,
                     fall_contact_body_ids=skill_fall_contact_body_ids(character, skill), clip_reward=clip_reward,
-                    terrain=terrain)
+                    terrain=terrain, ball=ball)

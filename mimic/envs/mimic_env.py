@@ -39,6 +39,7 @@ from mimic.envs.multiclip import MultiClipReward
 from mimic.envs.observations import MIMIC_OBSERVATION_PARTS, mimic_observation, mimic_observation_dim
 from mimic.envs.rewards import ImitationReward, task_mix
 from mimic.envs.sim import Simulator
+from mimic.envs.sim.ball import Ball
 from mimic.envs.tasks.base import ClipSelector, Task
 from mimic.envs.terrain import Terrain, raised
 from mimic.motion.joint_layout import ROOT_COORDS
@@ -64,18 +65,23 @@ class MimicEnv(EnvBase):
         fall_contact_body_ids: tuple[int, ...] | None = None,
         clip_reward: str = "sampled",
         terrain: Terrain | None = None,
+        ball: Ball | None = None,
     ):
         """``task_weights``: (w_I, w_G) of the task's reward mix, given with a ``task``.
         ``fall_contact_body_ids``: bodies whose ground contact ends an episode under ET (a skill's own list,
         see ``factory.skill_fall_contact_body_ids``); None = the character's ``fall_contact_body_ids``, () = none.
         ``clip_reward``: ``sampled`` (the episode's clip) or ``max`` (the best of the library's clips).
-        ``terrain``: the ground of every env (None: the plane), built for ``settings.num_envs`` envs."""
+        ``terrain``: the ground of every env (None: the plane), built for ``settings.num_envs`` envs.
+        ``ball``: a ball in every env that no task uses (the robustness benchmark's projectile: ``env.sim``'s
+        ``ball_*`` methods move it); a task with a ball of its own brings that one instead."""
         if task is not None and task_weights is None:
             raise ValueError("a task needs its task_weights (w_I, w_G)")
         if clip_reward not in ("sampled", "max"):
             raise ValueError(f"clip_reward must be 'sampled' or 'max', got {clip_reward!r}")
         if clip_reward == "max" and terrain is not None:
             raise ValueError("clip_reward='max' compares every clip on flat ground; it does not run on a terrain yet")
+        if ball is not None and getattr(task, "ball", None) is not None:
+            raise ValueError(f"the task brings its own ball; the env has room for one ({ball} given besides)")
         device = torch.device(settings.device)
         n = settings.num_envs
         super().__init__(device=device, batch_size=torch.Size([n]))
@@ -97,7 +103,8 @@ class MimicEnv(EnvBase):
             layout=settings.layout, shard_size=settings.shard_size, threads=settings.sim_threads,
             contact_bodies=list(self.fall_contact_body_ids), armature=character.armature,
             iterations=settings.solver_iterations, ls_iterations=settings.solver_ls_iterations,
-            njmax=settings.njmax, nconmax=settings.nconmax, ball=getattr(task, "ball", None), **ground,
+            njmax=settings.njmax, nconmax=settings.nconmax,
+            ball=ball if ball is not None else getattr(task, "ball", None), **ground,
         )
         if getattr(task, "ball", None) is not None:
             # A task whose goal is a simulated body (the throw's ball) reads and writes it, by clip time.

@@ -55,7 +55,8 @@ def window_steps(duration_s: float, policy_hz: float) -> int:
 
 class PushSchedule:
     """One push per env: ``magnitude`` [N] N along ``direction`` [N, 3] (heading frame) from policy step
-    ``start_step`` [N] for ``steps`` steps. :meth:`wrench` gives the wrenches to set before each step."""
+    ``start_step`` [N] for ``steps`` steps. :meth:`wrench` gives the wrenches to set before each step;
+    :meth:`before_step` sets them on a simulator (the perturbation protocol of ``mimic.algos.robustness``)."""
 
     def __init__(self, magnitude: torch.Tensor, direction: torch.Tensor, start_step: torch.Tensor, steps: int):
         self.magnitude, self.direction, self.start_step, self.steps = magnitude, direction, start_step, steps
@@ -64,6 +65,14 @@ class PushSchedule:
     def active(self, step: int) -> torch.Tensor:
         """[N] bool: policy step ``step`` (0 = the first after the reset) lies in the env's push window."""
         return (self.start_step <= step) & (step < self.start_step + self.steps)
+
+    def before_step(self, step: int, sim, live: torch.Tensor) -> None:
+        """Set ``sim``'s wrenches for policy step ``step`` (envs not ``live`` [N]: none)."""
+        wrench = self.wrench(step, sim.get_state().root_rot, sim.num_bodies)
+        sim.set_body_forces(wrench * live[:, None, None])
+
+    def after_step(self, step: int, sim) -> None:
+        """Nothing to read back: a push only acts."""
 
     def wrench(self, step: int, root_rot: torch.Tensor, num_bodies: int) -> torch.Tensor:
         """[N, num_bodies, 6] wrenches for policy step ``step`` of characters at ``root_rot`` [N, 4] before it: the

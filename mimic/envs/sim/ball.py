@@ -9,6 +9,11 @@ and a thrown ball flies past the neighbours): it takes the collision group of th
 MJCF import puts a character whose geoms do not collide with each other (``contype="2" conaffinity="1"``) into
 one negative group, and shapes of one negative group never collide with each other, so the ball meets nothing
 but the ground (tests/test_ball.py checks MuJoCo's compiled masks).
+
+A ball built with ``hits_character`` (a projectile, scripts/bench_robustness.py) keeps Newton's default positive
+group instead, the ground's: a positive group meets its own and every negative one, so that ball hits the
+character. Only separate worlds (the ``worlds`` layout) keep it off the other envs' characters, and it waits
+:data:`PARKED` m from its character (not at its feet) until it is thrown.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ import warp as wp
 import newton
 
 BALL_COORDS, BALL_DOFS = 7, 6  # a free joint
+PARKED = 20.0  # m along +x from its env's origin: where a ball that hits its character rests until it is thrown
 
 
 class Ball(NamedTuple):
@@ -29,6 +35,7 @@ class Ball(NamedTuple):
 
     radius: float  # m
     mass: float  # kg
+    hits_character: bool = False  # collides with its env's character too (the worlds layout only)
 
 
 class CopyLayout(NamedTuple):
@@ -61,10 +68,13 @@ def add_ball(builder: newton.ModelBuilder, ball: Ball, friction: float) -> int:
         raise ValueError(f"a ball needs the character's shapes in one negative collision group (shapes that do not "
                          f"collide with each other, MJCF contype/conaffinity), got groups {sorted(groups)}")
     density = ball.mass / (4.0 / 3.0 * math.pi * ball.radius**3)
-    # Resting on the ground at the env's origin until a task places it. With the identity orientation and no joint
-    # offsets, its body and free-joint coordinates coincide (body_q == joint_q), which write_ball relies on.
-    body = builder.add_body(xform=wp.transform((0.0, 0.0, ball.radius), wp.quat_identity()), label="ball")
-    cfg = newton.ModelBuilder.ShapeConfig(density=density, mu=friction, collision_group=next(iter(groups)))
+    # Resting on the ground at the env's origin (or parked) until a task places it. With the identity orientation
+    # and no joint offsets, its body and free-joint coordinates coincide (body_q == joint_q), which write_ball
+    # relies on.
+    rest = (PARKED if ball.hits_character else 0.0, 0.0, ball.radius)
+    body = builder.add_body(xform=wp.transform(rest, wp.quat_identity()), label="ball")
+    group = {} if ball.hits_character else {"collision_group": next(iter(groups))}
+    cfg = newton.ModelBuilder.ShapeConfig(density=density, mu=friction, **group)
     builder.add_shape_sphere(body, radius=ball.radius, cfg=cfg)
     return body
 

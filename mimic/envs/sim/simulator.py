@@ -29,8 +29,9 @@ class Simulator:
     state's COM is computed from its masses and COMs, so that simulated and reference COM of one pose agree;
     Newton's reading of the MJCF is checked against it at construction.
 
-    ``ball``: every env also gets a ball (:mod:`mimic.envs.sim.ball`) that collides with the ground only; the
-    ``ball_*`` methods read and write it. Without one they raise.
+    ``ball``: every env also gets a ball (:mod:`mimic.envs.sim.ball`) that collides with the ground only (or, with
+    ``hits_character``, also with its env's character, in the worlds layout); the ``ball_*`` methods read and
+    write it. Without one they raise.
     """
 
     def __init__(self, mjcf_path: str, num_envs: int, *, skeleton: Skeleton, device: str = "cpu",
@@ -56,6 +57,9 @@ class Simulator:
         character = character_builder(mjcf_path, kp, kd, torque_limit, friction, armature)
         check_matches_skeleton(character, skeleton, mjcf_path)
         self.ball = ball
+        if ball is not None and ball.hits_character and layout != "worlds":
+            raise ValueError("a ball that hits its character needs layout 'worlds': in one MuJoCo world of many "
+                             "envs it would hit the other envs' characters too")
         if ball is not None:
             add_ball(character, ball, friction)
         self.skeleton = skeleton.to(self.device)  # masses and COMs of the simulated COM: the reference's own
