@@ -420,6 +420,57 @@ class CompositeCfg:
     selection: str = spec(MISSING, choices=("argmax", "sample", "mix"))
 
 
+PUSH_DIRECTIONS = ("forward", "backward", "left", "right")  # in the character's heading frame
+ROBUSTNESS_TESTS = ("push", "projectile")
+
+
+@dataclass
+class TrialTimingCfg:
+    """When a robustness trial is perturbed and how long it is watched (conf/bench/robustness.yaml)."""
+
+    watch_s: float = spec(MISSING, gt=0)  # a trial fell if the env terminates before this long after the perturbation
+    settle_s: float = spec(MISSING, ge=0)  # looping clips: perturbed at a uniform time of one cycle after this
+    phase_range: List[float] = spec(MISSING, ge=0, le=1)  # non-looping clips: perturbed at a uniform phase in here
+
+
+@dataclass
+class PushBenchCfg:
+    """Pushes of DeepMimic's robustness test (sec. 10; scripts/bench_robustness.py): a force on the root body for
+    ``duration_s``, raised level by level until the policy falls."""
+
+    duration_s: float = spec(MISSING, gt=0)  # how long each push lasts (a whole number of policy steps)
+    force_step: float = spec(MISSING, gt=0)  # N: the levels are force_step, 2 force_step, ... up to max_force
+    max_force: float = spec(MISSING, gt=0)  # N
+    directions: List[str] = spec(MISSING, choices=PUSH_DIRECTIONS)  # each searched on its own
+    trials: int = spec(MISSING, ge=1)  # per level and direction, each at its own (seeded) push time
+    survive_fraction: float = spec(MISSING, gt=0, le=1)  # a level is survived when this share of its trials is
+
+
+@dataclass
+class ProjectileBenchCfg:
+    """Balls thrown at the character (DeepMimic sec. 10; mimic.envs.projectile): the share of hits survived."""
+
+    radius: float = spec(MISSING, gt=0)  # m
+    mass: float = spec(MISSING, gt=0)  # kg
+    speeds: List[float] = spec(MISSING, gt=0)  # m/s, horizontal: one row of the table each
+    distance: float = spec(MISSING, gt=0)  # m from the aimed body, horizontally, at the throw
+    aim_body: str = MISSING  # body of the character the balls are aimed at
+    azimuth_range_deg: List[float] = MISSING  # heading frame, 0 = from the front, 90 = from the left: drawn in here
+    trials: int = spec(MISSING, ge=1)  # per speed, each at its own (seeded) time and direction
+
+
+@dataclass
+class RobustnessCfg:
+    """scripts/bench_robustness.py: how a trained policy is perturbed and judged (conf/bench/robustness.yaml)."""
+
+    tests: List[str] = spec(MISSING, choices=ROBUSTNESS_TESTS)  # which perturbations to run
+    timing: TrialTimingCfg = field(default_factory=TrialTimingCfg)
+    push: PushBenchCfg = field(default_factory=PushBenchCfg)
+    projectile: ProjectileBenchCfg = field(default_factory=ProjectileBenchCfg)
+    max_envs: int = spec(MISSING, ge=1)  # envs stepped together: trials x jobs per round
+    seed: int = MISSING  # draws the trials' times (the same for every level and direction) and throw directions
+
+
 @dataclass
 class Config:
     env: EnvCfg = field(default_factory=EnvCfg)
@@ -525,15 +576,15 @@ def _check_section(node: Mapping, schema: type, prefix: str, problems: list[str]
 def typed_section(node: Mapping, schema: type[T], key: str) -> T:
     """Section ``key`` of a config (``node``: a mapping or a DictConfig) as an instance of ``schema`` (of the
     schema its name picks, for a task): a :class:`ConfigError` names every wrong type, unknown or missing key and
-    value out of its field's bounds."""
+    value out of its field's bounds. ``key`` "" names the keys as they are (a config file of its own)."""
     schema = section_schema(node, schema)
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), node)
     except OmegaConfBaseException as exc:
-        where = f"{key}.{exc.full_key}" if exc.full_key else key
+        where = ".".join(part for part in (key, exc.full_key) if part) or "config"
         raise ConfigError(f"{where}: {str(exc).splitlines()[0]}") from None
     problems: list[str] = []
-    _check_section(merged, schema, f"{key}.", problems)
+    _check_section(merged, schema, f"{key}." if key else "", problems)
     if problems:
         raise ConfigError("; ".join(problems))
     return OmegaConf.to_object(merged)

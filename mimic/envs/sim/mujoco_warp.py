@@ -64,6 +64,9 @@ class MujocoWarpBackend:
         self.views = copy_views(s0, count, layout)
         self.joint_q, self.joint_qd, self.body_q, self.body_qd = self.views[:4]
         self.target_q = wp.to_torch(self.control.joint_target_q).view(count, layout.copy_coords)
+        # External wrenches on the characters' bodies: every substep hands its input state's body_f to MuJoCo-Warp's
+        # xfrc_applied, and the substeps alternate the two states, so both hold them.
+        self.body_f = tuple(wp.to_torch(s.body_f).view(count, copy_b, 6)[:, :bodies] for s in self.states)
         self.copy_contact_wp = wp.zeros((count, copy_b), dtype=wp.bool, device=device)
         self.copy_contact = wp.to_torch(self.copy_contact_wp)
         self.contact = self.copy_contact[:, :bodies]
@@ -109,6 +112,10 @@ class MujocoWarpBackend:
     def set_targets(self, joint_target_q: torch.Tensor) -> None:
         self.target_q[:, ROOT_COORDS:self.coords] = joint_target_q
 
+    def set_body_forces(self, wrench: torch.Tensor) -> None:
+        for body_f in self.body_f:
+            body_f.copy_(wrench)
+
     def step(self) -> None:
         if self.graph is not None:
             wp.capture_launch(self.graph)
@@ -131,6 +138,8 @@ class MujocoWarpBackend:
             joint_q[:, :3] += self.origins[env_ids]
         self.joint_q[env_ids] = joint_q.to(self.joint_q)
         self.joint_qd[env_ids] = joint_qd.to(self.joint_qd)
+        for body_f in self.body_f:
+            body_f[env_ids] = 0.0
         self.world_mask.zero_()
         self.world_mask[env_ids] = True
         mask = wp.from_torch(self.world_mask)
