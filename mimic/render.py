@@ -13,6 +13,10 @@ the ground plane, over a 1 m grid so that travel is visible. The reference "ghos
 ``ghost_offset`` (default 1 m along +y, i.e. to the character's left and behind it in this view): side by side,
 both poses stay readable even when they coincide, and the ghost never hides the character. Pass
 ``ghost_offset=(0, 0, 0)`` to overlay them instead.
+
+Goal markers (``mimic.markers.Marker``: a task's target, ball, desired direction), one list per frame, are drawn in
+the character's frame: MuJoCo adds them to its scene as decor geoms; matplotlib paints spheres as discs (before or
+behind the figures by their depth against the root) and lays discs and arrows on the ground under the figures.
 """
 
 from __future__ import annotations
@@ -23,13 +27,14 @@ import os
 import subprocess
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from mimic.captions import caption_frame
+from mimic.markers import Marker
 from mimic.motion.skeleton import BALL, FREE, HINGE, Skeleton
 
 BACKENDS = ("mujoco", "matplotlib")
@@ -41,6 +46,7 @@ CAMERA_AZIMUTH = 135.0  # deg
 CAMERA_ELEVATION = -15.0  # deg, looking down
 CAMERA_FOVY = 45.0  # deg, MuJoCo's default
 CAMERA_DISTANCE_PER_HEIGHT = 3.0  # in character heights: a standing character fills ~40% of the frame height
+MARKER_MARGIN = 0.9  # the camera backs off until every goal marker lies within this fraction of the half-frame
 
 CHARACTER_RGBA = (0.86, 0.52, 0.24, 1.0)
 GHOST_RGBA = (0.32, 0.58, 0.95, 0.3)
@@ -98,14 +104,47 @@ def character_height(skeleton: Skeleton) -> float:
 
 
 def tracking_camera(
-    skeleton: Skeleton, root_pos: np.ndarray, ghost_root_pos: np.ndarray | None = None
+    skeleton: Skeleton, root_pos: np.ndarray, ghost_root_pos: np.ndarray | None = None,
+    markers: Sequence[Sequence[Marker]] | None = None, aspect: float = 4.0 / 3.0,
 ) -> TrackingCamera:
     """Follow the root in the ground plane (the midpoint of character and ghost when there is one) at a fixed
-    height, so the ground grid scrolls by with the character's travel and vertical motion stays visible."""
+    height, so the ground grid scrolls by with the character's travel and vertical motion stays visible. The
+    distance is a multiple of the character's height, or more where a frame's goal ``markers`` (a throw's far
+    target) would otherwise leave the picture (of width / height ``aspect``)."""
     xy = root_pos[:, :2] if ghost_root_pos is None else 0.5 * (root_pos[:, :2] + ghost_root_pos[:, :2])
     height = character_height(skeleton)
     z = np.full((len(xy), 1), 0.55 * height)
-    return TrackingCamera(lookat=np.concatenate([xy, z], 1), distance=CAMERA_DISTANCE_PER_HEIGHT * height)
+    camera = TrackingCamera(lookat=np.concatenate([xy, z], 1), distance=CAMERA_DISTANCE_PER_HEIGHT * height)
+    if not markers or _distance_to_show(camera, markers, aspect) <= camera.distance:
+        return camera
+    # Some marker is out of the shot: look at the middle of the ground rectangle that holds the character's place
+    # and every marker relative to it (the same shift in every frame, so the shot still follows the character),
+    # and back off until all are in the picture.
+    rel = [np.zeros(2)] + [np.asarray(p, dtype=np.float64)[:2] - camera.lookat[t, :2]
+                           for t, frame in enumerate(markers) for p in _marker_points(frame)]
+    rel = np.stack(rel)
+    shift = np.append(0.5 * (rel.min(0) + rel.max(0)), 0.0)
+    camera = replace(camera, lookat=camera.lookat + shift)
+    return replace(camera, distance=max(camera.distance, _distance_to_show(camera, markers, aspect)))
+
+
+def _marker_points(markers: Sequence[Marker]) -> list[tuple[float, float, float]]:
+    return [p for m in markers for p in (m.position, m.tip) if p is not None]
+
+
+def _distance_to_show(camera: TrackingCamera, markers: Sequence[Sequence[Marker]], aspect: float) -> float:
+    """The least distance at which every marker of every frame lies inside MARKER_MARGIN of the half-frame, for
+    both the perspective camera and the orthographic view that the matplotlib backend draws."""
+    forward, right, up = camera.basis()
+    half_h = MARKER_MARGIN * math.tan(math.radians(camera.fovy) / 2)
+    needed = 0.0
+    for t, frame in enumerate(markers):
+        for marker in frame:
+            rel = np.asarray(_marker_points([marker]), dtype=np.float64) - camera.lookat[t]
+            across = np.maximum(np.abs(rel @ right) / aspect, np.abs(rel @ up)) + marker.radius
+            # Perspective: a point at depth -delta (nearer than the look-at point) needs that much more distance.
+            needed = max(needed, float(np.max(across / half_h + np.maximum(0.0, -(rel @ forward)))))
+    return needed
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -292,6 +331,36 @@ def _is_software_gl() -> bool:
     return any(name in renderer for name in ("llvmpipe", "softpipe", "swrast", "software"))
 
 
+DISC_HALF_THICKNESS = 0.003  # m, a disc marker as MuJoCo's cylinder
+
+
+def _is_drawn(marker: Marker) -> bool:
+    """Whether a marker has anything to draw (an arrow of zero length has not)."""
+    return marker.kind != "arrow" or not np.allclose(marker.position, marker.tip)
+
+
+def _add_marker_geoms(mujoco, scene, markers: Sequence[Marker]) -> None:
+    """Append ``markers`` to a scene that ``mjv_updateScene`` has just filled: geoms drawn this frame, no part of
+    the model."""
+    identity = np.eye(3).ravel()
+    for marker in filter(_is_drawn, markers):
+        if scene.ngeom >= scene.maxgeom:
+            raise RuntimeError(f"the MuJoCo scene is full ({scene.maxgeom} geoms): {len(markers)} markers do not fit")
+        geom = scene.geoms[scene.ngeom]
+        rgba = np.array(marker.rgba, dtype=np.float32)
+        pos = np.array(marker.position, dtype=np.float64)
+        r = marker.radius
+        if marker.kind == "arrow":
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), identity, rgba)
+            mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, r, pos, np.array(marker.tip, dtype=np.float64))
+        elif marker.kind == "sphere":  # sizes as the MJCF gives them: [radius], [radius, half-height]
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_SPHERE, np.array([r, 0.0, 0.0]), pos, identity, rgba)
+        else:
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CYLINDER, np.array([r, DISC_HALF_THICKNESS, 0.0]), pos,
+                                identity, rgba)
+        scene.ngeom += 1
+
+
 class _MujocoPainter:
     name = "mujoco"
 
@@ -330,7 +399,8 @@ class _MujocoPainter:
         self._rgb = np.empty((height, width, 3), dtype=np.uint8)
         self.platform = platform
 
-    def draw(self, joint_q: np.ndarray, ghost_joint_q: np.ndarray | None, camera: TrackingCamera, t: int):
+    def draw(self, joint_q: np.ndarray, ghost_joint_q: np.ndarray | None, camera: TrackingCamera, t: int,
+             markers: Sequence[Marker] = ()):
         m = self._mujoco
         self.scene.set_pose(joint_q, ghost_joint_q)
         cam = self._camera
@@ -338,6 +408,7 @@ class _MujocoPainter:
         cam.distance, cam.azimuth, cam.elevation = camera.distance, camera.azimuth, camera.elevation
         m.mjv_updateScene(self.scene.model, self.scene.data, self._option, self._perturb, cam,
                           m.mjtCatBit.mjCAT_ALL, self._vscene)
+        _add_marker_geoms(m, self._vscene, markers)
         m.mjr_render(self._viewport, self._vscene, self._context)
         m.mjr_readPixels(self._rgb, None, self._viewport, self._context)
         return np.flipud(self._rgb)  # OpenGL rows run bottom-up
@@ -356,6 +427,10 @@ _GROUND = (0.62, 0.64, 0.66)
 _GRID = (0.5, 0.52, 0.55)
 _SHADOW = (0.3, 0.31, 0.33, 0.45)
 _GRID_HALF_SPAN = 30  # m of grid drawn around the look-at point (the view spans ~10 m at most)
+# Layers: ground 0, grid 1, shadows 2, ghost 3, character 4 (see _MatplotlibPainter).
+_ON_GROUND_Z = 1.5  # discs and arrows: over the grid, under the shadows and figures
+_BEHIND_Z, _IN_FRONT_Z = 2.5, 5.0  # spheres farther from / nearer to the camera than the character's root
+_CIRCLE_POINTS = 48
 
 
 class _MatplotlibPainter:
@@ -376,6 +451,7 @@ class _MatplotlibPainter:
         self._canvas = FigureCanvasAgg(self._fig)
         ax = self._fig.add_axes((0.0, 0.0, 1.0, 1.0))
         ax.set_axis_off()
+        self._ax, self._marker_patches = ax, []
         # The visible half-height at the look-at point of the perspective camera this view imitates.
         half_h = camera.distance * math.tan(math.radians(camera.fovy) / 2)
         ax.set_xlim(-half_h * width / height, half_h * width / height)
@@ -432,8 +508,42 @@ class _MatplotlibPainter:
         """Batched FK of every frame once, before drawing."""
         self._points = [self.figure_points(q) for q in ([ghost_joint_q] if ghost_joint_q is not None else [])]
         self._points.append(self.figure_points(joint_q))
+        self._root = joint_q[:, 0:3].numpy()
 
-    def draw(self, joint_q, ghost_joint_q, camera: TrackingCamera, t: int) -> np.ndarray:
+    def _marker_outlines(self, marker: Marker) -> list[tuple[np.ndarray, tuple, float]]:
+        """(world points [P, 3] of a flat outline, rgba, z-order) for each shape that draws ``marker``; a sphere is
+        its ground shadow here (its disc is drawn in the view's plane, see draw)."""
+        pos = np.asarray(marker.position, dtype=np.float64)
+        if marker.kind == "arrow":
+            return [(_arrow_outline(pos, np.asarray(marker.tip, dtype=np.float64), marker.radius, self._forward),
+                     marker.rgba, _ON_GROUND_Z)]
+        ring = _ground_circle(pos, marker.radius)
+        if marker.kind == "disc":
+            return [(ring, marker.rgba, _ON_GROUND_Z)]
+        ring[:, 2] = 0.0
+        return [(ring, _SHADOW, 2)]
+
+    def _draw_markers(self, markers: Sequence[Marker], lookat: np.ndarray, t: int) -> None:
+        from matplotlib.patches import Circle, Polygon
+
+        for patch in self._marker_patches:
+            patch.remove()
+        self._marker_patches = []
+        for marker in filter(_is_drawn, markers):
+            for outline, rgba, zorder in self._marker_outlines(marker):
+                self._marker_patches.append(Polygon(self._project(outline, lookat), closed=True, facecolor=rgba,
+                                                    edgecolor="none", zorder=zorder))
+            if marker.kind == "sphere":
+                # Seen from any side, a sphere is a disc of its radius (the view is orthographic).
+                behind = (np.asarray(marker.position) - self._root[t]) @ self._forward > 0.0
+                centre = self._project(np.asarray(marker.position, dtype=np.float64), lookat)
+                self._marker_patches.append(Circle(tuple(centre), marker.radius, facecolor=marker.rgba,
+                                                   edgecolor="none", zorder=_BEHIND_Z if behind else _IN_FRONT_Z))
+        for patch in self._marker_patches:
+            self._ax.add_patch(patch)
+
+    def draw(self, joint_q, ghost_joint_q, camera: TrackingCamera, t: int,
+             markers: Sequence[Marker] = ()) -> np.ndarray:
         # The poses of frame t were put through FK, all frames at once, by prepare(); joint_q is not re-read.
         lookat = camera.lookat[t]
         span = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * _GRID_HALF_SPAN
@@ -447,7 +557,7 @@ class _MatplotlibPainter:
             ends[:, :, 1 - axis] = np.floor(lookat[1 - axis]) + np.array([-1, 1]) * _GRID_HALF_SPAN
             lines.append(ends)
         self._grid.set_segments(self._project(np.concatenate(lines), lookat))
-        for (bones, shadow, markers, colors), (segments, tips) in zip(self._layers, self._points):
+        for (bones, shadow, leaf_markers, colors), (segments, tips) in zip(self._layers, self._points):
             seg = segments[t]
             # Painter's algorithm: far bones first, so the near arm and leg are drawn over the far ones.
             order = np.argsort(-((seg.mean(1) - lookat) @ self._forward))
@@ -457,7 +567,8 @@ class _MatplotlibPainter:
             flat[..., 2] = 0.0
             shadow.set_segments(self._project(flat, lookat))
             tip = self._project(tips[t], lookat)
-            markers.set_data(tip[:, 0], tip[:, 1])
+            leaf_markers.set_data(tip[:, 0], tip[:, 1])
+        self._draw_markers(markers, lookat, t)
         self._canvas.draw()
         rgba = np.asarray(self._canvas.buffer_rgba())
         if rgba.shape[:2] != (self._height, self._width):
@@ -466,6 +577,31 @@ class _MatplotlibPainter:
 
     def close(self) -> None:
         self._fig.clear()
+
+
+def _ground_circle(centre: np.ndarray, radius: float) -> np.ndarray:
+    """[P, 3] points of the horizontal circle of ``radius`` around ``centre``."""
+    angle = np.linspace(0.0, 2.0 * np.pi, _CIRCLE_POINTS, endpoint=False)
+    ring = np.repeat(centre[None], _CIRCLE_POINTS, 0)
+    ring[:, 0] += radius * np.cos(angle)
+    ring[:, 1] += radius * np.sin(angle)
+    return ring
+
+
+def _arrow_outline(tail: np.ndarray, tip: np.ndarray, radius: float, forward: np.ndarray) -> np.ndarray:
+    """[7, 3] outline of a flat arrow from ``tail`` to ``tip``: a shaft ``2 radius`` wide and a head, lying
+    horizontally (a vertical arrow faces the camera, whose viewing direction is ``forward``)."""
+    along = tip - tail
+    length = float(np.linalg.norm(along))
+    along = along / length
+    side = np.cross(along, [0.0, 0.0, 1.0])
+    if np.linalg.norm(side) < 1e-6:
+        side = np.cross(along, forward)
+    side /= np.linalg.norm(side)
+    head = min(0.4 * length, 6.0 * radius)
+    neck = tip - head * along
+    shaft, barb = radius * side, 2.5 * radius * side
+    return np.stack([tail + shaft, neck + shaft, neck + barb, tip, neck - barb, neck - shaft, tail - shaft])
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -500,16 +636,21 @@ def _open_painter(backend: str, mjcf_path, skeleton, width, height, camera, ghos
 class _Replay:
     """An opened backend plus everything it draws from: validated frames, the ghost already offset, the camera."""
 
-    def __init__(self, mjcf_path, frames_joint_q, ghost_joint_q, backend, width, height, ghost_offset, ground=None):
+    def __init__(self, mjcf_path, frames_joint_q, ghost_joint_q, backend, width, height, ghost_offset, ground=None,
+                 markers=None):
         skeleton = Skeleton.from_mjcf(mjcf_path)
         q = _as_frames(frames_joint_q, skeleton, "frames_joint_q")
+        if markers is not None and len(markers) != q.shape[0]:
+            raise ValueError(f"{len(markers)} marker lists for {q.shape[0]} frames")
+        self._markers = markers
         ghost = None
         if ghost_joint_q is not None:
             ghost = _as_frames(ghost_joint_q, skeleton, "ghost_joint_q").clone()
             if ghost.shape != q.shape:
                 raise ValueError(f"ghost_joint_q has shape {tuple(ghost.shape)}; frames_joint_q has {tuple(q.shape)}")
             ghost[:, 0:3] += torch.tensor(ghost_offset, dtype=ghost.dtype)
-        self.camera = tracking_camera(skeleton, q[:, 0:3].numpy(), None if ghost is None else ghost[:, 0:3].numpy())
+        self.camera = tracking_camera(skeleton, q[:, 0:3].numpy(), None if ghost is None else ghost[:, 0:3].numpy(),
+                                      markers, width / height)
         self.painter = _open_painter(backend, mjcf_path, skeleton, width, height, self.camera, ghost is not None,
                                      ground)
         if isinstance(self.painter, _MatplotlibPainter):
@@ -525,7 +666,8 @@ class _Replay:
         return self._q.shape[0]
 
     def frame(self, t: int) -> np.ndarray:
-        return self.painter.draw(self._q[t], None if self._ghost is None else self._ghost[t], self.camera, t)
+        return self.painter.draw(self._q[t], None if self._ghost is None else self._ghost[t], self.camera, t,
+                                 () if self._markers is None else self._markers[t])
 
     def close(self) -> None:
         self.painter.close()
@@ -540,10 +682,11 @@ def render_frames(
     height: int = 480,
     ghost_offset: tuple[float, float, float] = GHOST_OFFSET,
     ground=None,
+    markers: Sequence[Sequence[Marker]] | None = None,
 ) -> tuple[str, list[np.ndarray]]:
     """(backend name, the [height, width, 3] uint8 frames ``render_video`` would encode), all in memory:
     meant for tests and notebooks; ``render_video`` streams instead."""
-    replay = _Replay(mjcf_path, frames_joint_q, ghost_joint_q, backend, width, height, ghost_offset, ground)
+    replay = _Replay(mjcf_path, frames_joint_q, ghost_joint_q, backend, width, height, ghost_offset, ground, markers)
     try:
         return replay.backend, [replay.frame(t).copy() for t in range(len(replay))]
     finally:
@@ -578,6 +721,7 @@ def render_video(
     ghost_offset: tuple[float, float, float] = GHOST_OFFSET,
     captions: Sequence[str] | None = None,
     ground=None,
+    markers: Sequence[Sequence[Marker]] | None = None,
 ) -> RenderResult:
     """Render joint coordinates [T, num_coords] (one row per video frame) to an H.264 MP4 at ``out_path``, and,
     with ``gif``, the same frames to ``out_path`` with suffix ``.gif``. Prints ``render backend: <name>``.
@@ -585,7 +729,8 @@ def render_video(
     ``backend``: ``"mujoco"``, ``"matplotlib"`` or ``"auto"`` (mujoco if it can start OpenGL, else matplotlib).
     ``ghost_joint_q`` (same shape) is drawn translucent, shifted by ``ghost_offset`` metres. ``captions`` (one
     per frame) are written in the top-left corner. ``ground``: a terrain heightfield under the character (see
-    ``MujocoScene``; the matplotlib backend does not draw it).
+    ``MujocoScene``; the matplotlib backend does not draw it). ``markers``: per frame, the goal markers to draw
+    (``mimic.markers.Marker``, in the frame of ``frames_joint_q``).
     """
     import imageio_ffmpeg
 
@@ -597,7 +742,7 @@ def render_video(
     if out_path.suffix.lower() != ".mp4":
         raise ValueError(f"out_path must end in .mp4 (ffmpeg picks the container from it), got {out_path}")
     out_path.parent.mkdir(parents=True, exist_ok=True)
-    replay = _Replay(mjcf_path, frames_joint_q, ghost_joint_q, backend, width, height, ghost_offset, ground)
+    replay = _Replay(mjcf_path, frames_joint_q, ghost_joint_q, backend, width, height, ghost_offset, ground, markers)
     if captions is not None and len(captions) != len(replay):
         replay.close()
         raise ValueError(f"{len(captions)} captions for {len(replay)} frames")

@@ -7,10 +7,13 @@ simulated character with the reference motion beside it as a ghost.
     python scripts/replay.py composite=walk_getup [root=DIR] [push=SPEED] [push_at=S] [temperature=T]
                              [selection=argmax|sample|mix] [out=composite.mp4] [seconds=10] [backend=...] [gif=true]
 
-``policy=`` plays a policy that ships with mimic (assets/policies/<character>/<skill>.pt). A skill-selector run writes the requested skill on screen (``switch_every``: switch it every S seconds instead of
-at the run's random times); a multi-clip run (``skill.clip_reward=max``) the clip that wins each step. A composite
-(``conf/composite/<name>.yaml`` or a yaml file; ``root`` overrides where its experts are) writes the acting expert
-and, with ``push``, shoves the character at ``push`` m/s in a random ground direction ``push_at`` seconds in (2).
+``policy=`` plays a policy that ships with mimic (assets/policies/<character>/<skill>.pt). A task's goal is drawn
+in the video (heading, traverse: an arrow along d*; strike: the target; throw: the target and the ball) with a
+caption of its state (the task's goal_markers and goal_caption). A skill-selector run writes the requested skill
+on screen (``switch_every``: switch it every S seconds instead of at the run's random times); a multi-clip run
+(``skill.clip_reward=max``) the clip that wins each step. A composite (``conf/composite/<name>.yaml`` or a yaml
+file; ``root`` overrides where its experts are) writes the acting expert and, with ``push``, shoves the character
+at ``push`` m/s in a random ground direction ``push_at`` seconds in (2).
 A missing or damaged run or checkpoint is one line on stderr and exit status 1 (``--debug``: the traceback).
 """
 
@@ -49,17 +52,21 @@ def parse(argv: list[str]) -> dict[str, str]:
 
 
 def _step_caption(env) -> str | None:
-    """What to write on the frame after a step of env 0, or None: a selector's requested skill, a multi-clip
-    reward's winning clip."""
+    """What to write on the frame after a step of env 0, or None: a selector's requested skill or a multi-clip
+    reward's winning clip, then the task's line about its goal."""
+    parts = []
     if env.clip_selector is not None:
-        return f"requested: {env.clip_selector.skill_names[int(env.clip_selector.requested[0])]}"
-    if env.multi_clip is not None and int(env.multi_clip.winner[0]) >= 0:
+        parts.append(f"requested: {env.clip_selector.skill_names[int(env.clip_selector.requested[0])]}")
+    elif env.multi_clip is not None and int(env.multi_clip.winner[0]) >= 0:
         name = env.multi_clip.metric_names[int(env.multi_clip.winner[0])].removeprefix("clip_share_")
-        return f"best clip: {name}"
-    return None
+        parts.append(f"best clip: {name}")
+    goal = env.goal_caption(0)
+    if goal:
+        parts.append(goal)
+    return " | ".join(parts) or None
 
 
-def _render(env, sim_q, out, args, ghost_q=None, captions=None):
+def _render(env, sim_q, out, args, ghost_q=None, captions=None, markers=None):
     import torch
 
     from mimic.render import render_video
@@ -77,7 +84,7 @@ def _render(env, sim_q, out, args, ghost_q=None, captions=None):
                           fps=int(round(env.settings.policy_hz)),
                           ghost_joint_q=None if ghost_q is None else torch.stack(ghost_q).cpu(),
                           backend=args.get("backend", "auto"), gif=args.get("gif", "false").lower() == "true",
-                          captions=captions, ground=ground)
+                          captions=captions, ground=ground, markers=markers)
     print(f"wrote {result.path} ({result.frames} frames, backend {result.backend})")
     return result
 
@@ -101,12 +108,13 @@ def main_run(args: dict[str, str]) -> dict:
     env = make_env(cfg, num_envs=1, eval_mode=True, seed=int(cfg.seed))
     policy = load_policy(source, env)
     horizon = env.eval_horizon_steps
-    sim_q, ref_q, captions, total, steps = [], [], [], 0.0, 0
+    sim_q, ref_q, captions, markers, total, steps = [], [], [], [], 0.0, 0
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         td = env.reset()
         sim_q.append(env.sim.get_state().joint_q[0].clone())
         ref_q.append(env.reference_state().joint_q[0].clone())
         captions.append(_step_caption(env))
+        markers.append(env.goal_markers(0))
         for _ in range(horizon):
             td = env.step(policy.actor(td))
             nxt = td["next"]
@@ -115,6 +123,7 @@ def main_run(args: dict[str, str]) -> dict:
             sim_q.append(env.sim.get_state().joint_q[0].clone())
             ref_q.append(env.reference_state().joint_q[0].clone())
             captions.append(_step_caption(env))
+            markers.append(env.goal_markers(0))
             if bool(nxt["done"]):
                 break
             td = nxt.clone()
@@ -128,7 +137,7 @@ def main_run(args: dict[str, str]) -> dict:
     else:
         default_out = Path(args.get("run") or Path(source).parent.parent) / "replay.mp4"
     out = Path(args.get("out") or default_out)
-    result = _render(env, sim_q, out, args, ghost_q=ref_q, captions=captions)
+    result = _render(env, sim_q, out, args, ghost_q=ref_q, captions=captions, markers=markers)
     env.close()
     return {"nr": nr, "episode_length": steps, "frames": result.frames, "path": result.path}
 

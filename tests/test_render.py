@@ -1,5 +1,6 @@
 """Headless rendering: the MuJoCo scene is posed like our FK, videos decode with the right frames and size, the
-picture follows the pose and the ghost, and both backends frame the same shot."""
+picture follows the pose and the ghost, both backends frame the same shot, and goal markers are drawn where they
+are (the camera backing off for far ones)."""
 
 import imageio.v3 as iio
 import imageio_ffmpeg
@@ -8,6 +9,7 @@ import pytest
 import torch
 
 from mimic import ASSETS_DIR
+from mimic.markers import Marker
 from mimic.motion import rotations as rot
 from mimic.motion.skeleton import BALL, FREE, HINGE, Skeleton
 from mimic.render import (
@@ -17,6 +19,7 @@ from mimic.render import (
     RenderBackendUnavailable,
     TrackingCamera,
     _MujocoPainter,
+    character_height,
     render_frames,
     render_video,
     tracking_camera,
@@ -218,6 +221,89 @@ def test_bad_inputs(skeleton, tmp_path):
         render_video(HUMANOID, bad, tmp_path / "a.mp4", backend="matplotlib")
 
 
+# ------------------------------------------------------------------ goal markers
+
+RED, GREEN, MAGENTA = (0.9, 0.1, 0.1, 1.0), (0.1, 0.8, 0.2, 1.0), (0.8, 0.15, 0.85, 1.0)
+
+
+def ortho_pixel(camera: TrackingCamera, point, t: int = 0) -> tuple[int, int]:
+    """(row, column) of a world point in the matplotlib backend's orthographic view of frame t."""
+    _, right, up = camera.basis()
+    half_h = camera.distance * np.tan(np.radians(camera.fovy) / 2)
+    rel = np.asarray(point, dtype=float) - camera.lookat[t]
+    x, y = rel @ right / (half_h * W / H), rel @ up / half_h
+    return int((1 - y) / 2 * H), int((x + 1) / 2 * W)
+
+
+def perspective_pixel(camera: TrackingCamera, point, t: int = 0) -> tuple[int, int]:
+    """(row, column) of a world point in MuJoCo's perspective view of frame t."""
+    forward, right, up = camera.basis()
+    rel = np.asarray(point, dtype=float) - (camera.lookat[t] - camera.distance * forward)
+    tan = np.tan(np.radians(camera.fovy) / 2)
+    x, y = rel @ right / (rel @ forward) / (tan * W / H), rel @ up / (rel @ forward) / tan
+    return int((1 - y) / 2 * H), int((x + 1) / 2 * W)
+
+
+def near(img: np.ndarray, pixel: tuple[int, int], rgba, tolerance: int = 40) -> bool:
+    return bool(np.abs(img[pixel].astype(int) - np.array(rgba[:3]) * 255).max() < tolerance)
+
+
+def test_matplotlib_draws_markers_where_they_are(skeleton):
+    q = squat_frames(skeleton, 2)
+    sphere, disc = (0.0, -1.2, 1.2), (-1.0, -1.0, 0.01)
+    arrow = Marker("arrow", (0.5, 0.3, 0.01), 0.05, MAGENTA, tip=(1.5, 0.3, 0.01))
+    markers = [[Marker("sphere", sphere, 0.2, RED), Marker("disc", disc, 0.3, GREEN), arrow], []]
+    _, plain = render_frames(HUMANOID, q, backend="matplotlib", width=W, height=H)
+    _, marked = render_frames(HUMANOID, q, backend="matplotlib", width=W, height=H, markers=markers)
+    camera = tracking_camera(skeleton, q[:, :3].numpy())  # markers this near leave the shot as it is
+    for point, rgba in ((sphere, RED), (disc, GREEN), ((1.0, 0.3, 0.01), MAGENTA)):
+        pixel = ortho_pixel(camera, point)
+        assert near(marked[0], pixel, rgba) and not near(plain[0], pixel, rgba)
+    np.testing.assert_array_equal(marked[1], plain[1])  # a frame without markers is drawn as before
+
+
+def test_matplotlib_spheres_go_behind_or_before_the_character_by_depth(skeleton):
+    q = squat_frames(skeleton, 1)
+    camera = tracking_camera(skeleton, q[:, :3].numpy())
+    forward = camera.basis()[0]
+    chest = np.array([0.0, 0.0, 1.1])
+    pixel = ortho_pixel(camera, chest)
+    for depth, character_shows in ((0.6, True), (-0.6, False)):  # + farther from the camera than the root
+        marker = Marker("sphere", tuple(chest + depth * forward), 0.1, RED)
+        _, (img,) = render_frames(HUMANOID, q, backend="matplotlib", width=W, height=H, markers=[[marker]])
+        assert near(img, pixel, CHARACTER_RGBA) == character_shows and near(img, pixel, RED) != character_shows
+
+
+def test_an_arrow_of_zero_length_draws_nothing_and_marker_lists_match_frames(skeleton):
+    q = squat_frames(skeleton, 1)
+    still = Marker("arrow", (0.5, 0.0, 0.01), 0.05, MAGENTA, tip=(0.5, 0.0, 0.01))
+    _, (plain,) = render_frames(HUMANOID, q, backend="matplotlib", width=W, height=H)
+    _, (marked,) = render_frames(HUMANOID, q, backend="matplotlib", width=W, height=H, markers=[[still]])
+    np.testing.assert_array_equal(marked, plain)
+    with pytest.raises(ValueError, match="2 marker lists for 1 frames"):
+        render_frames(HUMANOID, q, backend="matplotlib", markers=[[], []])
+
+
+def test_camera_backs_off_until_far_markers_are_in_the_shot(skeleton):
+    root = np.array([[0.0, 0.0, 0.9], [0.5, 0.0, 0.9], [1.0, 0.0, 0.9]])
+    plain = tracking_camera(skeleton, root)
+    near_markers = [[Marker("sphere", (r[0] + 0.5, 0.3, 1.0), 0.2, RED)] for r in root]
+    unchanged = tracking_camera(skeleton, root, markers=near_markers)
+    assert unchanged.distance == plain.distance and np.array_equal(unchanged.lookat, plain.lookat)
+    target = (11.0, 2.0, 0.01)  # a throw's target, 10 m ahead
+    far = [[Marker("disc", target, 0.5, RED), Marker("sphere", (r[0], 0.2, 1.5), 0.05, RED)] for r in root]
+    camera = tracking_camera(skeleton, root, markers=far, aspect=W / H)
+    assert camera.distance > 2 * plain.distance
+    shift = camera.lookat - plain.lookat
+    np.testing.assert_allclose(shift, np.repeat(shift[:1], 3, 0))  # one shift: the shot still follows the root
+    assert shift[0, 2] == 0.0 and shift[0, 0] > 4.0  # toward the target
+    for t in range(3):
+        for point in (target, root[t], (root[t][0], 0.2, 1.5)):
+            for row, col in (ortho_pixel(camera, point, t), perspective_pixel(camera, point, t)):
+                assert 0 <= row < H and 0 <= col < W
+    assert camera.distance < 10 * character_height(skeleton)
+
+
 # ------------------------------------------------------------------ mujoco backend and auto
 
 
@@ -234,6 +320,21 @@ def test_mujoco_mp4_decodes_and_follows_pose_and_ghost(skeleton, tmp_path, mujoc
     changed = np.abs(plain[0].astype(int) - ghosted[0].astype(int)).max(-1) > 30
     assert changed.sum() > 100
     assert ghost_pixels(ghosted[0]).sum() > ghost_pixels(plain[0]).sum() + 50
+
+
+def test_mujoco_draws_markers_where_they_are(skeleton, mujoco_backend):
+    q = squat_frames(skeleton, 1)
+    sphere = (0.0, -1.2, 1.2)
+    markers = [[Marker("sphere", sphere, 0.2, RED), Marker("arrow", (0.5, 0.3, 0.01), 0.05, MAGENTA,
+                                                          tip=(1.5, 0.3, 0.01))]]
+    _, (plain,) = render_frames(HUMANOID, q, backend=mujoco_backend, width=W, height=H)
+    _, (marked,) = render_frames(HUMANOID, q, backend=mujoco_backend, width=W, height=H, markers=markers)
+    camera = tracking_camera(skeleton, q[:, :3].numpy())
+    row, col = perspective_pixel(camera, sphere)
+    r, g, b = (marked[row - 1 : row + 2, col - 1 : col + 2, i].astype(int) for i in range(3))
+    assert ((r > 120) & (r - g > 60) & (r - b > 60)).all()  # lit red, whatever the shading
+    magenta = [((im[..., 0] > 120) & (im[..., 2] > 120) & (im[..., 1] < 90)).sum() for im in (marked, plain)]
+    assert magenta[0] > 20 and magenta[1] == 0
 
 
 def test_scene_colours():

@@ -39,8 +39,9 @@ from mimic.envs.multiclip import MultiClipReward
 from mimic.envs.observations import MIMIC_OBSERVATION_PARTS, mimic_observation, mimic_observation_dim
 from mimic.envs.rewards import ImitationReward, task_mix
 from mimic.envs.sim import Simulator
-from mimic.envs.tasks.base import ClipSelector, Task
+from mimic.envs.tasks.base import ClipSelector, Task, goal_caption, goal_markers
 from mimic.envs.terrain import Terrain, raised
+from mimic.markers import Marker
 from mimic.motion.joint_layout import ROOT_COORDS
 from mimic.motion.library import MotionLibrary
 from mimic.motion.state import CharacterState
@@ -187,6 +188,19 @@ class MimicEnv(EnvBase):
     def reference_state(self) -> CharacterState:
         """The reference motion at every env's current time."""
         return self.library.sample(self.clip_ids, self.motion_time)
+
+    def goal_markers(self, env_id: int = 0) -> list[Marker]:
+        """What a video of env ``env_id`` draws of its task's goal now, env-local ([] for a task that shows none)."""
+        state = self.sim.get_state()
+        ground = 0.0
+        if self.terrain is not None:
+            ids = torch.tensor([env_id], device=self.device)
+            ground = float(self._ground_under(state.index(ids), ids)[0])
+        return goal_markers(self.task, state, env_id, ground)
+
+    def goal_caption(self, env_id: int = 0) -> str | None:
+        """A line about env ``env_id``'s goal for its video (None for a task that writes none)."""
+        return goal_caption(self.task, self.sim.get_state(), env_id)
 
     def _reference_ahead(self) -> CharacterState:
         """The reference one policy step after every env's current time (sampled once per step, then cached)."""

@@ -1,5 +1,8 @@
 """The interface a task (target heading, strike, ...) offers MimicEnv: goal observations, a task reward mixed
-with the imitation reward as w_I r_I + w_G r_G, and its own per-env reset and per-step update."""
+with the imitation reward as w_I r_I + w_G r_G, and its own per-env reset and per-step update.
+
+A task may also show its goal in a video (:class:`GoalDisplay`: markers and a caption for one env);
+:func:`goal_markers` and :func:`goal_caption` give nothing for a task that does not."""
 
 from __future__ import annotations
 
@@ -7,6 +10,7 @@ from typing import Protocol, runtime_checkable
 
 import torch
 
+from mimic.markers import Marker
 from mimic.motion.state import CharacterState
 
 
@@ -44,6 +48,27 @@ class ClipSelector(Protocol):
 
     def switch_times(self, old_phase: torch.Tensor, new_durations: torch.Tensor) -> torch.Tensor:
         """[N] float64 time in the new clip at which a switch from a clip at ``old_phase`` starts it."""
+
+
+@runtime_checkable
+class GoalDisplay(Protocol):
+    """A task that shows its goal in a video of one env (scripts/replay.py)."""
+
+    def goal_markers(self, state: CharacterState, env_id: int, ground: float) -> list[Marker]:
+        """What to draw of env ``env_id``'s goal now, env-local; ``ground``: the ground height under its root."""
+
+    def goal_caption(self, state: CharacterState, env_id: int) -> str | None:
+        """A line of text about env ``env_id``'s goal now (e.g. target and actual speed), or None."""
+
+
+def goal_markers(task, state: CharacterState, env_id: int, ground: float) -> list[Marker]:
+    """``task.goal_markers`` (see :class:`GoalDisplay`); [] without a task or for one that draws no goal."""
+    return task.goal_markers(state, env_id, ground) if isinstance(task, GoalDisplay) else []
+
+
+def goal_caption(task, state: CharacterState, env_id: int) -> str | None:
+    """``task.goal_caption`` (see :class:`GoalDisplay`); None without a task or for one that writes none."""
+    return task.goal_caption(state, env_id) if isinstance(task, GoalDisplay) else None
 
 
 def saved_tensors(task, keys: tuple[str, ...]) -> dict[str, torch.Tensor]:

@@ -14,6 +14,9 @@ Metrics (evaluation): the heading error and the speed along d* of the COM's mean
 evaluation skips): a gait sways from side to side within a stride (the T-Rex root's instantaneous velocity is
 8 deg off its path on average when it walks straight), and a turn takes time.
 
+In a video (``goal_markers``): an arrow on the ground from under the root along d*, as long as the path of
+``ARROW_SECONDS`` at v*; the caption gives v* and the speed along d* that the reward sees.
+
 Goal dynamics, per env and batched: at reset d* starts at the reference root's heading plus a uniform offset in
 +-``reset_heading_range``, so the clip and the task agree at first; then, after a hold time drawn uniformly in
 [``change_interval_min_s``, ``change_interval_max_s``], d* turns by a uniform angle in +-``max_turn`` (180 deg
@@ -30,6 +33,7 @@ import torch
 
 from mimic.config import EnvCfg, HeadingTaskCfg
 from mimic.envs.tasks.base import restore_tensors, saved_tensors
+from mimic.markers import DIRECTION_RGBA, GROUND_LIFT, Marker
 from mimic.motion.rotations import heading_angle
 from mimic.motion.state import CharacterState
 
@@ -37,6 +41,10 @@ __all__ = ["HeadingTask", "heading_reward", "heading_goal_observation", "planar_
 
 # Below this planar speed the velocity has no usable direction; the heading error then uses the facing direction.
 _STANDING_SPEED = 1e-6
+
+# The video's d* arrow: the ground path of this long at v* (1 m/s -> 1.5 m), this thick.
+ARROW_SECONDS = 1.5  # s
+ARROW_RADIUS = 0.04  # m
 
 
 def _direction(angle: torch.Tensor) -> torch.Tensor:
@@ -190,6 +198,21 @@ class HeadingTask:
         self.history_step += 1
         row = self.history_step % self.com_history.shape[0]
         self.com_history.index_copy_(0, row.reshape(1), state.com_pos[None, :, :2].to(self.com_history.dtype))
+
+    def goal_markers(self, state: CharacterState, env_id: int, ground: float) -> list[Marker]:
+        """The d* arrow of env ``env_id``, on the ``ground`` under its root (module docstring)."""
+        x, y = (float(v) for v in state.root_pos[env_id, :2])
+        angle, length = float(self.target_angle[env_id]), ARROW_SECONDS * float(self.target_speed[env_id])
+        z = ground + GROUND_LIFT
+        tip = (x + length * math.cos(angle), y + length * math.sin(angle), z)
+        return [Marker("arrow", (x, y, z), ARROW_RADIUS, DIRECTION_RGBA, tip=tip)]
+
+    def goal_caption(self, state: CharacterState, env_id: int) -> str:
+        """v* and the planar speed along d* (of the velocity the reward reads) of env ``env_id``."""
+        angle = float(self.target_angle[env_id])
+        vx, vy = (float(v) for v in self._velocity(state)[env_id, :2])
+        along = vx * math.cos(angle) + vy * math.sin(angle)
+        return f"v* {float(self.target_speed[env_id]):.2f} m/s | along d* {along:.2f} m/s"
 
     _RESUME_KEYS = ("target_angle", "target_speed", "steps_to_change")
 

@@ -10,6 +10,8 @@ Task reward  r_G = 1 once the target is hit, otherwise exp(-distance_scale * |p_
 Goal observation (4): the target relative to the root in the character's heading frame (3), and the hit flag.
 Metrics (evaluation, read at each episode's end): ``target_hit`` (1 if hit: its mean is the hit rate) and
 ``strike_distance`` (the closest the effector came, m).
+In a video: the target as a sphere of radius ``hit_radius``, red until hit and green after; the caption gives the
+effector's distance to it.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import torch
 from mimic.config import EnvCfg, StrikeTaskCfg
 from mimic.envs.observations import target_flag_observation
 from mimic.envs.tasks.base import restore_tensors, saved_tensors
+from mimic.markers import HIT_RGBA, TARGET_RGBA, Marker
 from mimic.motion.state import CharacterState
 
 __all__ = ["StrikeTask", "strike_reward", "strike_goal_observation", "clip_strike_point"]
@@ -118,6 +121,15 @@ class StrikeTask:
 
     def step(self, state: CharacterState, rng: torch.Generator) -> None:
         """The target does not move."""
+
+    def goal_markers(self, state: CharacterState, env_id: int, ground: float) -> list[Marker]:
+        """Env ``env_id``'s target: a sphere of the hit radius, coloured by its hit flag (module docstring)."""
+        rgba = HIT_RGBA if bool(self.hit[env_id]) else TARGET_RGBA
+        return [Marker("sphere", tuple(self.target_pos[env_id].tolist()), self.hit_radius, rgba)]
+
+    def goal_caption(self, state: CharacterState, env_id: int) -> str:
+        distance = float((self._effector_pos(state)[env_id] - self.target_pos[env_id].to(state.body_pos)).norm())
+        return f"target {distance:.2f} m away" + (" | hit" if bool(self.hit[env_id]) else "")
 
     _RESUME_KEYS = ("target_pos", "hit", "closest")
 

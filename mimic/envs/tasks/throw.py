@@ -42,6 +42,11 @@ Metrics (evaluation, read at each episode's end): ``landing_error`` (m, ground d
 the target; a ball never released counts from where it is), ``target_hit`` (landing_error < ``hit_radius``: its
 mean is the hit rate) and ``throw_distance`` (m, ground distance from the release point to the landing point, 0
 if never released).
+
+In a video: the target as a disc of radius ``hit_radius`` on the ground (red, green once the ball has landed on
+it) and the simulated ball (no part of the character's coordinates that a video replays), drawn at least
+``BALL_MARKER_RADIUS`` big so that it shows from as far as the camera backs off to show the target; the caption
+says where the ball is.
 """
 
 from __future__ import annotations
@@ -56,11 +61,15 @@ from mimic.envs.observations import target_flag_observation
 from mimic.envs.sim.ball import Ball
 from mimic.envs.tasks.base import restore_tensors, saved_tensors
 from mimic.errors import ConfigError
+from mimic.markers import BALL_RGBA, GROUND_LIFT, HIT_RGBA, TARGET_RGBA, Marker
 from mimic.motion.rotations import quat_rotate
 from mimic.motion.state import CharacterState
 
 __all__ = ["ThrowTask", "ballistic_landing", "flight_closest_approach", "hold_point", "throw_goal_observation",
            "throw_reward"]
+
+# A video draws the ball at least this big: a 3.7 cm baseball is a pixel from ~15 m, where the camera shows the target.
+BALL_MARKER_RADIUS = 0.07  # m
 
 # The first policy step whose end is this close below the release time still releases (float clock round-off).
 _TIME_TOLERANCE = 1e-6
@@ -332,6 +341,24 @@ class ThrowTask:
         self._start_flight(due, pos, vel)
         self.released = self.released | due
         self.held = self.held & ~due
+
+    def goal_markers(self, state: CharacterState, env_id: int, ground: float) -> list[Marker]:
+        """Env ``env_id``'s target on the ``ground`` and its ball where the simulation has it (module docstring)."""
+        x, y, _ = self.target_pos[env_id].tolist()
+        hit = bool(self.landed[env_id]) and self._landing_error(env_id) < self.hit_radius
+        ball = tuple(self.sim.ball_state()[0][env_id].tolist())
+        return [Marker("disc", (x, y, ground + GROUND_LIFT), self.hit_radius, HIT_RGBA if hit else TARGET_RGBA),
+                Marker("sphere", ball, max(self.ball.radius, BALL_MARKER_RADIUS), BALL_RGBA)]
+
+    def goal_caption(self, state: CharacterState, env_id: int) -> str:
+        if bool(self.held[env_id]):
+            return "ball in hand"
+        if not bool(self.landed[env_id]):
+            return "ball in flight"
+        return f"ball landed {self._landing_error(env_id):.2f} m from the target"
+
+    def _landing_error(self, env_id: int) -> float:
+        return float((self.landing_pos[env_id] - self.target_pos[env_id])[:2].norm())
 
     _RESUME_KEYS = ("target_pos", "held", "released", "landed", "release_pos", "approach", "landing_pos",
                     "land_time")

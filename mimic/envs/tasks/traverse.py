@@ -8,6 +8,8 @@ step. v* is drawn once per episode in [speed_min, speed_max].
 Metrics: the heading task's ``heading_error_deg`` and ``speed`` (windowed, from ``metric_settle_s`` after a
 reset), and ``progress_m``: the distance the centre of mass has travelled along d* since the episode started
 (read at the episode's end: the task's bar compares it with the flat-ground policy's).
+
+In a video: the heading task's d* arrow and caption.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import torch
 
 from mimic.config import EnvCfg, HeadingTaskCfg, TraverseTaskCfg
 from mimic.envs.tasks.heading import HeadingTask
+from mimic.markers import Marker
 from mimic.motion.state import CharacterState
 
 __all__ = ["TraverseTask"]
@@ -76,6 +79,12 @@ class TraverseTask:
         self.progress += along.to(self.progress.dtype) * self.dt
         self.heading.step(state, rng)
         self.heading.target_angle = self.path_yaw(state.root_pos)
+
+    def goal_markers(self, state: CharacterState, env_id: int, ground: float) -> list[Marker]:
+        return self.heading.goal_markers(state, env_id, ground)
+
+    def goal_caption(self, state: CharacterState, env_id: int) -> str:
+        return self.heading.goal_caption(state, env_id)
 
     def get_resume_state(self) -> dict[str, torch.Tensor]:
         return {**self.heading.get_resume_state(), "progress": self.progress.clone()}
