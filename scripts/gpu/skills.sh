@@ -23,6 +23,13 @@ elif [ "${SET:-all}" = heading2 ]; then
     --run "heading_trex_paper $S character=trex skill=walk task=heading task.reward_form=paper task.velocity=root task.speed_reference=absolute env.num_envs=$big" \
     -- train.eval_every=10 train.log_every=10 > $ROOT/supervisor.log 2>&1 < /dev/null &
   touch $ROOT/no_old
+elif [ "${SET:-all}" = brief ]; then
+  # a lease of ~12 minutes: the heading bar (T-Rex), walk (learning per sample, a policy to ship) and strike
+  OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
+    --run "heading_trex $S character=trex skill=walk task=heading env.num_envs=$big" --run "walk $S env.num_envs=$big" \
+    --run "strike $S skill=spinkick task=strike env.num_envs=$big" -- train.eval_every=10 train.log_every=10 \
+    > $ROOT/supervisor.log 2>&1 < /dev/null &
+  touch $ROOT/no_old
 elif [ "${SET:-all}" = ship ]; then
   # the policies issue 20 ships (five humanoid skills, the T-Rex walk) and issue 18's heading and strike bars
   OMP_NUM_THREADS=1 setsid nohup python scripts/bench_skills.py train --root $ROOT --device cuda --print-every 60 \
