@@ -241,6 +241,8 @@ def test_heading_task_env_specs_and_metrics():
         # NaN (skipped by the evaluation) until 1 s (task.metric_settle_s) after the reset
         assert bool(torch.isfinite(out["speed"]).all()) == (step >= 30)
         td = out.clone()
+    task = env.task
+    torch.testing.assert_close(out["speed_error"].squeeze(-1), (out["speed"].squeeze(-1) - task.target_speed).abs())
 
 
 def test_training_episode_length_plays_each_env_to_its_end():

@@ -107,7 +107,7 @@ def test_goal_observation_reward_and_metrics_invariant_to_scene_yaw():
     s = random_state(humanoid_layout(), n=6, seed=3)
     task.reset(torch.arange(6), s, torch.Generator().manual_seed(1))
     def metrics(state):
-        return planar_heading_metrics(state.root_lin_vel, state.root_rot, task.target_angle)
+        return planar_heading_metrics(state.root_lin_vel, state.root_rot, task.target_angle, task.target_speed)
 
     before = (task.observe(s), task.reward(s), metrics(s))
     psi = 2.3
@@ -129,11 +129,13 @@ def test_metrics_hand_values():
     vel[3] = 0.0  # standing: the error falls back to the facing direction
     s = state_with_root_velocity(vel)
     s.root_rot[3] = axis_angle([0, 0, 1], math.radians(-60.0))
-    m = planar_heading_metrics(vel, s.root_rot, target)
+    m = planar_heading_metrics(vel, s.root_rot, target, torch.full((4,), 0.7))
     assert set(m) == set(HeadingTask.metric_names)
     torch.testing.assert_close(m["heading_error_deg"], torch.tensor([45.0, 30.0, 180.0, 70.0]), atol=1e-3, rtol=0)
     c45, c30 = math.cos(math.radians(45)), math.cos(math.radians(30))
     torch.testing.assert_close(m["speed"], torch.tensor([speed * c45, speed * c30, -speed, 0.0]), atol=1e-5, rtol=0)
+    torch.testing.assert_close(m["speed_error"], torch.tensor([abs(speed * c45 - 0.7), abs(speed * c30 - 0.7),
+                                                               speed + 0.7, 0.7]), atol=1e-5, rtol=0)
 
 
 def test_task_metrics_use_the_mean_velocity_of_the_window_once_settled():

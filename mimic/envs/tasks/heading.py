@@ -78,11 +78,11 @@ def heading_goal_observation(root_rot: torch.Tensor, target_angle: torch.Tensor,
     return torch.cat([_direction(relative), target_speed.to(root_rot.dtype).unsqueeze(-1)], dim=-1)
 
 
-def planar_heading_metrics(velocity: torch.Tensor, root_rot: torch.Tensor,
-                           target_angle: torch.Tensor) -> dict[str, torch.Tensor]:
+def planar_heading_metrics(velocity: torch.Tensor, root_rot: torch.Tensor, target_angle: torch.Tensor,
+                           target_speed: torch.Tensor) -> dict[str, torch.Tensor]:
     """``heading_error_deg`` [N]: unsigned angle in [0, 180] between the planar velocity ([N, 2] or [N, 3], xy
     used) and d* (the facing direction stands in for a character with no planar velocity); ``speed`` [N]: planar
-    velocity along d*, m/s (negative when moving away from d*)."""
+    velocity along d*, m/s (negative when moving away from d*); ``speed_error`` [N]: |speed - v*|, m/s."""
     v = velocity[:, :2]
     d = _direction(target_angle).to(v.dtype)
     along = (v * d).sum(-1)
@@ -90,14 +90,15 @@ def planar_heading_metrics(velocity: torch.Tensor, root_rot: torch.Tensor,
     moving_error = torch.atan2(across.abs(), along)
     facing_error = _wrap(target_angle.to(v.dtype) - heading_angle(root_rot).to(v.dtype)).abs()
     standing = v.norm(dim=-1) < _STANDING_SPEED
-    return {"heading_error_deg": torch.rad2deg(torch.where(standing, facing_error, moving_error)), "speed": along}
+    return {"heading_error_deg": torch.rad2deg(torch.where(standing, facing_error, moving_error)), "speed": along,
+            "speed_error": (along - target_speed.to(v.dtype)).abs()}
 
 
 class HeadingTask:
     """Per-env target direction and speed, on the env's device (see the module docstring)."""
 
     goal_dim = 3
-    metric_names = ("heading_error_deg", "speed")
+    metric_names = ("heading_error_deg", "speed", "speed_error")
 
     def __init__(self, num_envs: int, device: str | torch.device, policy_hz: float, *, speed_min: float,
                  speed_max: float, change_interval_min_s: float, change_interval_max_s: float,
@@ -230,6 +231,6 @@ class HeadingTask:
         rows = self.com_history.shape[0]
         oldest = self.com_history[(self.history_step + 1) % rows]
         mean_velocity = (state.com_pos[:, :2].to(oldest.dtype) - oldest) * (self.policy_hz / self.window_steps)
-        out = planar_heading_metrics(mean_velocity, state.root_rot, self.target_angle)
+        out = planar_heading_metrics(mean_velocity, state.root_rot, self.target_angle, self.target_speed)
         settled = self.steps_since_change >= self.settle_steps
         return {key: torch.where(settled, value, torch.full_like(value, float("nan"))) for key, value in out.items()}
