@@ -9,9 +9,10 @@ echo $T0 > /tmp/lease_t0
 timeout 150 python -m pytest -m gpu -q -x -p no:cacheprovider --ignore tests/test_render.py --ignore tests/test_viewer.py \
   --ignore tests/test_viewer_browser.py 2>&1 | tail -15 | tee $OUT/pytest_gpu.txt
 echo "pytest done at $(( $(date +%s) - T0 )) s" | tee -a $OUT/gpu.txt
-timeout ${EVAL_COST_S:-200} python scripts/bench_eval_cost.py --device cuda --num-envs 4096 --iterations ${EVAL_COST_IT:-100} \
+[ "${EVAL_COST_IT:-100}" -gt 0 ] && timeout ${EVAL_COST_S:-200} python scripts/bench_eval_cost.py --device cuda --num-envs 4096 --iterations ${EVAL_COST_IT:-100} \
   --modes none background 2>&1 | grep -v "^Module\|%|" | tee $OUT/eval_cost.txt
 echo "eval cost done at $(( $(date +%s) - T0 )) s" | tee -a $OUT/gpu.txt
+[ "${HEADING_S:-240}" -gt 0 ] || { echo "call done at $(( $(date +%s) - T0 )) s" | tee -a $OUT/gpu.txt; exit 0; }
 R=/tmp/heading_trex
 timeout $(( ${HEADING_S:-240} + 90 )) python scripts/train.py character=trex skill=walk task=heading env.device=cuda \
   env.num_envs=4096 train.max_wall_seconds=${HEADING_S:-240} train.eval_every=10 train.log_every=20 run_dir=$R \
