@@ -2,6 +2,7 @@
 determinism, partial resets), metrics, and the task inside a real MimicEnv built from ``task=heading``."""
 
 import math
+from pathlib import Path
 
 import pytest
 import torch
@@ -340,3 +341,30 @@ def test_env_resume_state_carries_the_task_goals(heading_env):
     with pytest.raises(ValueError, match="steps_to_change"):
         env.set_resume_state(wrong)
     assert torch.equal(env.task.target_angle, goals["target_angle"])  # nothing changed before the error
+
+
+def test_goal_response_probe_walks_a_heading_run(tmp_path):
+    """scripts/probe_heading.py --run: per fixed d* offset, the direction walked, from a (here untrained) run."""
+    import functools
+    import importlib.util
+
+    from mimic.algos.trainer import Trainer
+    from mimic.config import compose_config
+    from mimic.envs.factory import make_env
+
+    cfg = compose_config("task=heading", "env.num_envs=2", "algo.actor_hidden=[16,16]", "algo.critic_hidden=[16,16]",
+                         "train.max_iterations=1", "train.steps_per_env=4", "train.eval_every=0",
+                         f"run_dir={tmp_path / 'run'}")
+    trainer = Trainer(cfg, functools.partial(make_env, cfg), run_dir=tmp_path / "run", progress=False)
+    trainer.run()
+    trainer.close()
+    path = Path(__file__).resolve().parents[1] / "scripts" / "probe_heading.py"
+    spec = importlib.util.spec_from_file_location("probe_heading", path)
+    probe = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(probe)
+    rows = probe.goal_response(str(tmp_path / "run"), [0.0, 45.0], seconds=2.5, trials=2)
+    assert [r["offset"] for r in rows] == [0.0, 45.0]
+    for row in rows:
+        assert set(row) == {"offset", "walked", "spread", "speed_along", "fell"}
+        assert -180.0 <= row["walked"] <= 180.0 and 0.0 <= row["fell"] <= 1.0
+        assert all(math.isfinite(v) for v in row.values())
