@@ -89,6 +89,8 @@ class Simulator:
         else:
             self.backend = MujocoWarpBackend(character, num_envs, device=str(self.device), graph=graph,
                                              njmax=njmax, nconmax=nconmax, **common)
+        # Read once: the model's gravity never changes, and on CUDA each read is a device-to-host copy.
+        self._gravity = torch.as_tensor(self.backend.gravity(), dtype=torch.float32, device=self.device)
 
     # ---------------------------------------------------------------- control and stepping
     def set_targets(self, joint_target_q: torch.Tensor) -> None:
@@ -137,7 +139,7 @@ class Simulator:
     @property
     def gravity(self) -> torch.Tensor:
         """[3] m/s^2, the simulation's gravity."""
-        return torch.as_tensor(self.backend.gravity(), dtype=torch.float32, device=self.device)
+        return self._gravity
 
     def ball_state(self) -> tuple[torch.Tensor, torch.Tensor]:
         """([N, 3] env-local position of every env's ball centre, [N, 3] its velocity), valid until the next
