@@ -27,6 +27,7 @@ import torch
 
 from mimic.envs.actions import ActionMap
 from mimic.envs.observations import mimic_observation
+from mimic.motion.joint_layout import ROOT_COORDS
 from mimic.motion.library import MotionLibrary
 from mimic.motion.state import CharacterState
 
@@ -88,7 +89,7 @@ class ExpertReferences:
         after its clock."""
         n, e = self.time.shape
         ahead = self.library.sample(self.clips.repeat(n), (self.time + self.policy_dt).reshape(-1))
-        return self.action_map.targets_to_action(ahead.joint_q[:, 7:]).view(n, e, -1)
+        return self.action_map.targets_to_action(ahead.joint_q[:, ROOT_COORDS:]).view(n, e, -1)
 
     def observations(self, state: CharacterState, reference_actions: torch.Tensor) -> list[torch.Tensor]:
         """Expert i's observation [N, D_i] of the simulated ``state``, as its own training env built it:

@@ -3,7 +3,8 @@
 Adding ``delta_velocity`` to the root's linear velocity in generalised coordinates (the free joint's
 ``joint_qd[:, 0:3]``) moves every body with it (each body's velocity is its parent's plus its joint's), so the
 whole character is shoved at once, as an impulse J = M delta_v at its centre of mass would: the feet, held by
-friction, trip it. The simulator has no external-force input, and this needs none.
+friction, trip it. It needs no external force (``push_force.py`` pushes with one, through
+``Simulator.set_body_forces``).
 """
 
 from __future__ import annotations
