@@ -74,10 +74,7 @@ class RunLogger:
         else:
             with open(self.csv_path, "a", newline="") as f:
                 csv.DictWriter(f, fieldnames=self.fields, restval="").writerow(row)
-        if self.writer is not None:
-            for key, value in row.items():
-                if key != "iteration":
-                    self.writer.add_scalar(_tb_tag(key), float(value), global_step=step)
+        self._write_scalars(row, step)
 
     def amend(self, iteration: int, metrics: dict[str, float], step: int) -> None:
         """Add ``metrics`` to the row of ``iteration`` (a result that arrived after that row was written)."""
@@ -89,6 +86,9 @@ class RunLogger:
         target[-1].update(row)
         self.fields.extend(k for k in row if k not in self.fields)
         self._rewrite(rows)
+        self._write_scalars(row, step)
+
+    def _write_scalars(self, row: dict, step: int) -> None:
         if self.writer is not None:
             for key, value in row.items():
                 if key != "iteration":
