@@ -8,7 +8,8 @@
   MuJoCo say (``mimic.native``) to ``train.log`` only.
 * :func:`remove_empty_run_dir` deletes a run directory that a failed or empty invocation left with nothing in it.
 * :func:`script_main` loads another script's ``main`` (a benchmark writes its videos with ``scripts/replay.py``).
-* :func:`run_arguments` reads the ``key=value`` arguments of a script that plays a run (export, view).
+* :func:`key_value_arguments` reads a script's ``key=value`` arguments; :func:`run_arguments` those of a script that
+  plays a run (export, view).
 
 Only the standard library is imported here, so a script can install these before torch loads.
 """
@@ -45,15 +46,19 @@ def take_debug_flag(argv: list[str]) -> list[str]:
     return argv
 
 
-def run_arguments(argv: list[str], keys, usage: str, script: str) -> dict[str, str]:
-    """``key=value`` arguments of a script that plays a run (``run=<dir>``, ``checkpoint=<file>`` or ``policy=`` a
-    shipped policy's name required), as
-    a dict; an unknown or malformed one, or neither source, -> ``SystemExit`` with the message and ``usage``."""
+def key_value_arguments(argv: list[str], keys, usage: str) -> dict[str, str]:
+    """``key=value`` arguments as a dict; an unknown or malformed one -> ``SystemExit`` with it and ``usage``."""
     pairs = [item.partition("=") for item in argv]
     unknown = [key + sep + value for key, sep, value in pairs if not sep or key not in keys]
     if unknown:
         raise SystemExit(f"unknown argument {unknown[0]!r}\nusage:\n{usage}")
-    args = {key: value for key, _, value in pairs}
+    return {key: value for key, _, value in pairs}
+
+
+def run_arguments(argv: list[str], keys, usage: str, script: str) -> dict[str, str]:
+    """:func:`key_value_arguments` of a script that plays a run (``run=<dir>``, ``checkpoint=<file>`` or
+    ``policy=`` a shipped policy's name required); neither source -> ``SystemExit`` with the message and ``usage``."""
+    args = key_value_arguments(argv, keys, usage)
     if not ({"run", "checkpoint", "policy"} & args.keys()):
         raise SystemExit(f"{script} needs run=<dir>, checkpoint=<file> or policy=<character/skill>\nusage:\n{usage}")
     return args

@@ -24,7 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mimic.cli import one_line_errors, take_debug_flag  # noqa: E402
+from mimic.cli import key_value_arguments, one_line_errors, take_debug_flag  # noqa: E402
 
 USAGE = __doc__.split("\n\n")[1]
 RUN_KEYS = {"run", "checkpoint", "policy", "out", "seconds", "backend", "gif", "device", "switch_every"}
@@ -33,12 +33,7 @@ COMPOSITE_KEYS = {"composite", "root", "push", "push_at", "temperature", "select
 
 
 def parse(argv: list[str]) -> dict[str, str]:
-    args = {}
-    for item in argv:
-        key, sep, value = item.partition("=")
-        if not sep or key not in RUN_KEYS | COMPOSITE_KEYS:
-            raise SystemExit(f"unknown argument {item!r}\nusage:\n{USAGE}")
-        args[key] = value
+    args = key_value_arguments(argv, RUN_KEYS | COMPOSITE_KEYS, USAGE)
     if "composite" in args:
         extra = sorted(set(args) - COMPOSITE_KEYS)
         if extra:
