@@ -8,17 +8,11 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from mimic.algos.policy_io import LoadedPolicy, load_policy, saved_config, shipped_policy
+from mimic.algos.policy_io import LoadedPolicy, load_policy, run_source, saved_config
 from mimic.envs.factory import make_env
 from mimic.envs.mimic_env import MimicEnv
 
 __all__ = ["load_trained_run", "run_source"]
-
-
-def run_source(args) -> str | Path:
-    """What a script's ``checkpoint=``, ``run=`` or ``policy=`` (a shipped policy's name, character/skill) names,
-    in that order of precedence."""
-    return args.get("checkpoint") or args.get("run") or shipped_policy(args["policy"])
 
 
 def load_trained_run(run_or_checkpoint: str | Path, device: str = "cpu",

@@ -35,9 +35,9 @@ def parse(argv: list[str]) -> dict[str, str]:
 
 def main(argv: list[str] | None = None) -> dict:
     args = parse(sys.argv[1:] if argv is None else argv)
-    from mimic.algos.policy_io import shipped_policy
+    from mimic.algos.policy_io import run_source
 
-    source = Path(args.get("checkpoint") or args.get("run") or shipped_policy(args["policy"]))
+    source = Path(run_source(args))
     if not source.exists():  # before torch loads: a typo costs no wait
         raise FileNotFoundError(f"no run directory or checkpoint at {source}")
     import json

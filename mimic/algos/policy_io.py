@@ -33,6 +33,12 @@ def shipped_policy(name: str) -> Path:
     return path
 
 
+def run_source(args) -> str | Path:
+    """What a script's ``checkpoint=``, ``run=`` or ``policy=`` (a shipped policy's name, character/skill) names,
+    in that order of precedence."""
+    return args.get("checkpoint") or args.get("run") or shipped_policy(args["policy"])
+
+
 @dataclass
 class LoadedPolicy:
     checkpoint: Path
