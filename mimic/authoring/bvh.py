@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import roma
 import torch
 
 from mimic.errors import UserError
@@ -128,22 +129,11 @@ def axes_rotation(up_axis: str, forward_axis: str) -> np.ndarray:
     return np.stack([forward, np.cross(up, forward), up])
 
 
-def _quat_from_matrix(m: np.ndarray) -> torch.Tensor:
-    """xyzw quaternion [4] of a rotation matrix [3, 3] (a signed axis permutation here, so no precision issue)."""
-    w = math.sqrt(max(0.0, 1.0 + np.trace(m))) / 2.0
-    if w > 1e-6:
-        q = [(m[2, 1] - m[1, 2]) / (4 * w), (m[0, 2] - m[2, 0]) / (4 * w), (m[1, 0] - m[0, 1]) / (4 * w), w]
-    else:  # a half turn: the axis is the column of I + M that is not zero
-        axis = (m + np.eye(3))[:, int(np.argmax(np.linalg.norm(m + np.eye(3), axis=0)))]
-        q = [*(axis / np.linalg.norm(axis)), 0.0]
-    return torch.tensor(q, dtype=torch.float64)
-
-
 def reorient(motion: BvhMotion, matrix: np.ndarray, scale: float = 1.0) -> BvhMotion:
     """``motion`` in the frame ``matrix`` [3, 3] rotates it into (positions rotated, rotations conjugated), lengths
     times ``scale``."""
     m = np.asarray(matrix, dtype=np.float64)
-    q = _quat_from_matrix(m)
+    q = roma.rotmat_to_unitquat(torch.tensor(m))  # xyzw, as mimic's
     rotations = torch.tensor(motion.rotations)
     qm = q.expand(rotations.shape)
     turned = rot.quat_mul(rot.quat_mul(qm, rotations), rot.quat_conj(qm)).numpy()
@@ -151,15 +141,6 @@ def reorient(motion: BvhMotion, matrix: np.ndarray, scale: float = 1.0) -> BvhMo
                      offsets=scale * motion.offsets @ m.T, frame_time=motion.frame_time,
                      root_pos=scale * motion.root_pos @ m.T, rotations=turned,
                      end_sites={j: scale * m @ e for j, e in motion.end_sites.items()}, source=motion.source)
-
-
-def _matrix_from_quat(q: np.ndarray) -> np.ndarray:
-    x, y, z, w = np.moveaxis(np.asarray(q, dtype=np.float64), -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
 
 
 def euler_from_quat(q: np.ndarray, order: str) -> np.ndarray:
@@ -172,7 +153,7 @@ def euler_from_quat(q: np.ndarray, order: str) -> np.ndarray:
         raise ValueError(f"an Euler order is a permutation of XYZ, got {order!r}")
     i, j, k = ("XYZ".index(a) for a in order)
     s = 1.0 if (j - i) % 3 == 1 else -1.0  # cyclic orders (XYZ, YZX, ZXY) and the others differ in sign
-    m = _matrix_from_quat(q)
+    m = roma.unitquat_to_rotmat(torch.as_tensor(np.asarray(q, dtype=np.float64))).numpy()
     cos_b = np.hypot(m[..., i, i], m[..., i, j])
     b = np.arctan2(s * m[..., i, k], cos_b)
     lock = cos_b < 1e-9
