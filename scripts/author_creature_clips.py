@@ -45,11 +45,9 @@ def author(keys_path: Path, out_dir: Path) -> Path:
     clip = author_clip(keys, model)
     path = out_dir / f"{keys.name}.txt"
     if own_layout:
-        sk = model.skeleton
-        joint_map = {clip_joint: sk.body_names[sk.layout.body_ids[j]]
-                     for clip_joint, j in character.clip_joint_map.items()}
         times = torch.arange(clip.joint_q.shape[0], dtype=torch.float64) / keys.fps
-        retarget.write_clip(retarget.clip_from_joint_q(clip.joint_q, sk, layout, joint_map, times.numpy(),
+        retarget.write_clip(retarget.clip_from_joint_q(clip.joint_q, model.skeleton, layout,
+                                                       retarget.clip_joint_bodies(character), times.numpy(),
                                                        keys.loop, keys.name), layout, path)
     else:
         write_clip(path, clip, model)
