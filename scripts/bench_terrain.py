@@ -41,12 +41,10 @@ from mimic.algos.checkpoint import CheckpointError  # noqa: E402
 from mimic.algos.logger import METRICS_FILE, read_metrics  # noqa: E402
 
 
-def _write(text: str, out: str | None) -> None:
-    print(text, end="")
-    if out:
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        Path(out).write_text(text)
-        print(f"wrote {out}")
+def _write(lines: list[str], out: str | None) -> None:
+    """Print the markdown ``lines``, then write them to ``out`` (bench_skills.write_table)."""
+    print("\n".join(lines))
+    bench_skills.write_table(out, lines)
 
 
 def _cell(value: float, fmt: str = ".2f") -> str:
@@ -92,7 +90,7 @@ def cmd_report(args) -> int:
     header = [f"Measured by `scripts/bench_terrain.py report` on {args.card}; the newest checkpoint of each run, "
               f"deterministic, {args.eval_episodes} episodes from the run-up of strips drawn from seed + 1 (not "
               f"trained on); distance: the centre of mass's travel along d* until the episode ends.", ""]
-    _write("\n".join(header + lines) + "\n", args.out)
+    _write(header + lines, args.out)
     return 0
 
 
@@ -130,7 +128,7 @@ def cmd_speed(args) -> int:
     header = [f"Measured by `scripts/bench_terrain.py speed` on {args.card}: skill={args.skill} task=traverse, "
               f"{args.num_envs} envs, medians of iterations {args.warmup + 1}-{args.iterations}, one run at a time.",
               ""]
-    _write("\n".join(header + lines) + "\n", args.out)
+    _write(header + lines, args.out)
     return 0
 
 
