@@ -321,11 +321,17 @@ class TaskCfg:
 
 
 @dataclass
-class VelocityGoalCfg(TaskCfg):
-    """A goal to move along a ground direction d* at a speed v*: the keys the heading and traverse tasks share."""
+class WeightedTaskCfg(TaskCfg):
+    """A task with a goal reward r_G: the keys every such task has."""
 
     imitation_weight: float = spec(MISSING, ge=0)  # w_I of r = (w_I r_I + w_G r_G) / (w_I + w_G)
     task_weight: float = spec(MISSING, ge=0)  # w_G
+
+
+@dataclass
+class VelocityGoalCfg(WeightedTaskCfg):
+    """A goal to move along a ground direction d* at a speed v*: the keys the heading and traverse tasks share."""
+
     reward_scale: float = spec(MISSING, gt=0)  # the scale in r_G's exponent
     # r_G: vector exp(-scale |v - v* d*|^2) or the paper's exp(-scale max(0, v* - v . d*)^2)
     reward_form: str = spec(MISSING, choices=("vector", "paper"))
@@ -348,11 +354,9 @@ class HeadingTaskCfg(VelocityGoalCfg):
 
 
 @dataclass
-class StrikeTaskCfg(TaskCfg):
+class StrikeTaskCfg(WeightedTaskCfg):
     """Strike a target (DeepMimic sec. 9; mimic.envs.tasks.strike)."""
 
-    imitation_weight: float = spec(MISSING, ge=0)  # w_I of r = (w_I r_I + w_G r_G) / (w_I + w_G)
-    task_weight: float = spec(MISSING, ge=0)  # w_G
     effector: str = MISSING  # body of the character that strikes
     strike_time_s: Optional[float] = spec(MISSING, ge=0)  # [s] clip time of the strike (null: the effector's fastest)
     target_spread: float = spec(MISSING, ge=0)  # [m] the target is drawn in a ball this wide around the strike point
@@ -362,11 +366,10 @@ class StrikeTaskCfg(TaskCfg):
 
 
 @dataclass
-class SkillSelectorTaskCfg(TaskCfg):
-    """One policy, several skills: the goal is a one-hot of the requested skill (mimic.envs.tasks.skill_selector)."""
+class SkillSelectorTaskCfg(WeightedTaskCfg):
+    """One policy, several skills: the goal is a one-hot of the requested skill (mimic.envs.tasks.skill_selector).
+    It has no goal reward of its own: its task_weight is 0."""
 
-    imitation_weight: float = spec(MISSING, ge=0)  # w_I of r = (w_I r_I + w_G r_G) / (w_I + w_G)
-    task_weight: float = spec(MISSING, ge=0)  # w_G (the selector has no task reward of its own: 0)
     # the request holds for a uniform time in [min, max] s, then switches to another skill (null: only the user
     # switches it)
     switch_interval_min_s: Optional[float] = spec(MISSING, gt=0)
@@ -384,11 +387,10 @@ class TraverseTaskCfg(VelocityGoalCfg):
 
 
 @dataclass
-class ThrowTaskCfg(TaskCfg):
-    """Throw a ball at a target (DeepMimic sec. 9; mimic.envs.tasks.throw). Needs a skill with ``throw:``."""
+class ThrowTaskCfg(WeightedTaskCfg):
+    """Throw a ball at a target (DeepMimic sec. 9; mimic.envs.tasks.throw). Needs a skill with ``throw:``; an
+    imitation_weight of 0 trains on the goal reward only."""
 
-    imitation_weight: float = spec(MISSING, ge=0)  # w_I of r = (w_I r_I + w_G r_G) / (w_I + w_G) (0: task only)
-    task_weight: float = spec(MISSING, ge=0)  # w_G
     # r_G after the release: target exp(-distance_scale d^2), d the flight's closest approach to the target;
     # forward (study 004): 1 - exp(-max(0, distance thrown forward) / forward_scale). Before the release r_G = 0.
     reward_form: str = spec(MISSING, choices=("target", "forward"))
