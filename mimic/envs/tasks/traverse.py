@@ -14,6 +14,8 @@ In a video: the heading task's d* arrow and caption.
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 import torch
 
 from mimic.config import EnvCfg, HeadingTaskCfg, TraverseTaskCfg
@@ -45,12 +47,12 @@ class TraverseTask:
     def from_config(cls, cfg: TraverseTaskCfg, character, env_cfg: EnvCfg, library=None,
                     terrain=None) -> "TraverseTask":
         """From ``conf/task/traverse.yaml``; speeds as the heading task reads them (``speed_reference``)."""
-        heading_cfg = HeadingTaskCfg(
-            name="heading", imitation_weight=cfg.imitation_weight, task_weight=cfg.task_weight,
-            reward_scale=cfg.reward_scale, reward_form=cfg.reward_form, velocity=cfg.velocity,
-            speed_reference=cfg.speed_reference, speed_min=cfg.speed_min, speed_max=cfg.speed_max,
-            change_interval_min_s=_NEVER_S, change_interval_max_s=_NEVER_S, max_turn_deg=0.0,
-            reset_heading_range_deg=0.0, metric_window_s=cfg.metric_window_s, metric_settle_s=cfg.metric_settle_s)
+        # Every key traverse shares with heading passes through (a key added to either schema included); d* never
+        # turns by itself: it follows the terrain's path.
+        shared = {f.name for f in fields(TraverseTaskCfg)} & {f.name for f in fields(HeadingTaskCfg)} - {"name"}
+        heading_cfg = HeadingTaskCfg(name="heading", **{key: getattr(cfg, key) for key in sorted(shared)},
+                                     change_interval_min_s=_NEVER_S, change_interval_max_s=_NEVER_S,
+                                     max_turn_deg=0.0, reset_heading_range_deg=0.0)
         return cls(HeadingTask.from_config(heading_cfg, character, env_cfg, library), terrain)
 
     def path_yaw(self, root_pos: torch.Tensor, env_ids: torch.Tensor | None = None) -> torch.Tensor:
