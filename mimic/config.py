@@ -120,7 +120,21 @@ class EnvCfg:
     policy_hz: int = spec(30, gt=0)  # control rate (paper: 30 Hz)
     substeps: int = spec(8, ge=1)  # physics substeps per policy step (8: 240 Hz physics)
     time_limit_s: float = spec(20.0, gt=0)  # training episode length before truncation (paper: up to 20 s)
+    # Annealed time limit of DeepMimic's release (null: time_limit_s throughout): a training episode may last
+    # start + (time_limit_s - start) * min(1, samples / anneal_samples) ** anneal_power seconds (release: 0.5 s,
+    # 32M, 4); evaluation always plays its full horizon
+    time_limit_start_s: Optional[float] = spec(None, gt=0)
+    time_limit_anneal_samples: int = spec(32_000_000, ge=1)  # samples over which the limit grows to time_limit_s
+    time_limit_anneal_power: float = spec(4.0, gt=0)  # exponent of the release's annealer (1: linear)
     eval_horizon_s: float = spec(10.0, gt=0)  # evaluation episode length for looping clips
+    # At each new cycle of a looping clip the reference's horizontal root position is set to the character's, so
+    # world-frame terms measure tracking, not drift accumulated over earlier cycles (the release's
+    # sync_char_root_pos); in training and in evaluation
+    sync_root_position: bool = False
+    sync_root_rotation: bool = False  # ... and its heading turned to the character's (the release: off)
+    # Tracking-error termination (MimicKit's pose termination; null: off): a body whose origin is farther than
+    # this many metres from its reference's ends the episode as a fall does, under ET
+    tracking_termination_m: Optional[float] = spec(None, gt=0)
     # auto: by device; one_world: MuJoCo C shards (CPU); worlds: MuJoCo-Warp worlds (GPU)
     layout: str = spec("auto", choices=("auto", "one_world", "worlds"))
     shard_size: int = spec(32, ge=1)  # CPU: characters per MuJoCo shard
@@ -152,6 +166,9 @@ class PPOCfg:
     critic_coeff: float = spec(1.0, ge=0)  # weight of the value loss
     loss_critic_type: str = spec("l2", choices=("l1", "l2", "smooth_l1"))  # value loss
     normalize_advantage: bool = True  # standardise the advantages per minibatch
+    # clip the advantages, standardised over the whole batch, at +- this (the release: 4; null: no clip, and the
+    # standardisation stays per minibatch)
+    advantage_clip: Optional[float] = spec(None, gt=0)
     actor_lr: float = spec(1e-6, gt=0)  # the actor's start learning rate (desired_kl adapts it)
     actor_lr_min: float = spec(1e-7, gt=0)  # lower bound of the adapted actor learning rate
     actor_lr_max: float = spec(1e-3, gt=0)  # upper bound of the adapted actor learning rate

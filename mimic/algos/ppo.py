@@ -71,6 +71,12 @@ def compute_advantages(loss: ClipPPOLoss, data: TensorDictBase) -> TensorDictBas
     return loss.value_estimator(data)
 
 
+def clipped_advantages(advantage: torch.Tensor, clip: float, ctx: SingleProcess) -> torch.Tensor:
+    """Advantages standardised over the whole batch (of every rank) and clipped at +- ``clip`` (DeepMimic's
+    released PPO: 4), so a few outliers cannot dominate an update."""
+    return standardize(advantage, ctx).clamp(-clip, clip)
+
+
 def kl_estimate(loss_out) -> torch.Tensor:
     """KL(behaviour || current) per sample averaged, by the non-negative low-variance estimator
     E[(r - 1) - log r] with r = π/π_old, from the loss outputs (mean_ratio = E[r], kl_approx = E[-log r])."""
@@ -106,6 +112,11 @@ class PPOUpdater:
     def __init__(self, actor, critic, loss: ClipPPOLoss, optimizer, algo_cfg, ctx: SingleProcess | None = None):
         self.actor, self.critic, self.loss, self.optimizer = actor, critic, loss, optimizer
         self.ctx = ctx or SingleProcess()
+        # The release's clip acts on advantages standardised over the whole batch, which then replaces the loss's
+        # per-minibatch normalisation.
+        self.advantage_clip = algo_cfg.advantage_clip
+        if self.advantage_clip is not None:
+            loss.normalize_advantage = False
         # Across ranks the loss's own per-minibatch normalisation would use local statistics only.
         self.standardize_advantage = self.ctx.enabled and bool(loss.normalize_advantage)
         if self.standardize_advantage:
@@ -126,6 +137,9 @@ class PPOUpdater:
         """``data``: [N, T] batch with advantage / value_target already computed."""
         flat = data.reshape(-1)
         n = flat.shape[0]
+        if self.advantage_clip is not None:
+            key = self.loss.tensor_keys.advantage
+            flat.set(key, clipped_advantages(flat.get(key), self.advantage_clip, self.ctx))
         mb = max(1, n // self.num_minibatches)
         sums: dict[str, torch.Tensor] = {}
         count = 0

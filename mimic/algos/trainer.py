@@ -79,6 +79,17 @@ TIME_METRICS = ("wall_s", "samples_per_s", "time_collect_s", "time_update_s", "t
 _STOP_REASONS = (None, "max_iterations", "max_samples", "max_wall_seconds", "interrupted")
 
 
+def annealed_time_limit(env_cfg, samples: int) -> float | None:
+    """The training episodes' time limit [s] after ``samples`` samples under DeepMimic's released annealing:
+    start + (time_limit_s - start) * min(1, samples / anneal_samples) ** power; None when ``time_limit_start_s`` is
+    null (the limit is ``time_limit_s`` throughout)."""
+    start = env_cfg.time_limit_start_s
+    if start is None:
+        return None
+    progress = min(1.0, samples / float(env_cfg.time_limit_anneal_samples)) ** float(env_cfg.time_limit_anneal_power)
+    return float(start) + (float(env_cfg.time_limit_s) - float(start)) * progress
+
+
 def seed_everything(seed: int) -> None:
     random.seed(seed)
     np.random.seed(seed % 2**32)
@@ -323,6 +334,7 @@ class Trainer:
         change: with it in iteration 1 the first update had KL ~12 and clip fraction 0.88, and the reward halved.
         Returns the samples spent (counted in ``samples`` and the wall time)."""
         t0 = time.perf_counter()
+        self._anneal_time_limit()
         data = self.rollouts.collect()
         self._check_batch(data)
         update_normalizer(self.normalizer, data[OBS_KEY], self.ctx)
@@ -331,8 +343,20 @@ class Trainer:
         self.wall_time += time.perf_counter() - t0
         return frames
 
+    def _anneal_time_limit(self) -> float | None:
+        """Set the training env's time limit for the coming batch from the samples so far (``env.time_limit_*``);
+        returns it, or None when it is not annealed."""
+        limit = annealed_time_limit(self.cfg.env, self.samples)
+        if limit is not None:
+            if not callable(getattr(self.env, "set_time_limit", None)):
+                raise ConfigError(f"env.time_limit_start_s={self.cfg.env.time_limit_start_s} anneals the time limit, "
+                                  f"but {type(self.env).__name__} has no set_time_limit: set it to null")
+            self.env.set_time_limit(limit)
+        return limit
+
     def train_iteration(self) -> dict[str, float]:
         t0 = time.perf_counter()
+        time_limit = self._anneal_time_limit()
         data = self.rollouts.collect()
         t1 = time.perf_counter()
         self._check_batch(data)
@@ -358,6 +382,7 @@ class Trainer:
             **losses,
             "time_collect_s": t1 - t0,
             "time_update_s": t2 - t1,
+            **({} if time_limit is None else {"time_limit_s": time_limit}),
         }
 
     def evaluate(self) -> dict[str, float]:

@@ -6,7 +6,13 @@ reference pose and velocities (Reference State Initialization, ``rsi``) or at th
 (Early Termination, ``et``: a fall body touches the ground -> ``terminated``; the skill's own fall bodies, else the
 character's, none meaning no contact termination), at the time limit or at the end of a
 non-looping clip (-> ``truncated``), or when the physics of that env blows up (-> ``terminated`` with
-``sim_failure`` set; the env is reset on its own and counted in ``sim_failures``).
+``sim_failure`` set; the env is reset on its own and counted in ``sim_failures``). Under ET a body farther from
+its reference than ``tracking_termination_m`` (when set) ends the episode as a fall does. The trainer may anneal
+the time limit (``set_time_limit``).
+
+With ``sync_root_position`` (``mimic.envs.root_sync``) the reference's horizontal root is moved onto the
+character's at each new cycle of a looping clip, so that the reward, the tracking termination, the videos' ghost
+and the viewer all compare the character with this cycle's reference instead of a reference that drifts on.
 
 A skill of several clips rewards one clip drawn per episode, or, with ``clip_reward="max"``, the best of them at
 the episode clip's phase (``mimic.envs.multiclip``). Under a task that selects clips (``tasks.base.ClipSelector``,
@@ -38,6 +44,7 @@ from mimic.envs.heightmap import HeightmapGrid
 from mimic.envs.multiclip import MultiClipReward
 from mimic.envs.observations import MIMIC_OBSERVATION_PARTS, mimic_observation, mimic_observation_dim
 from mimic.envs.rewards import ImitationReward, task_mix
+from mimic.envs.root_sync import ReferenceRootSync, new_cycle
 from mimic.envs.sim import Simulator
 from mimic.envs.sim.ball import Ball
 from mimic.envs.tasks.base import ClipSelector, Task, goal_caption, goal_markers
@@ -121,6 +128,9 @@ class MimicEnv(EnvBase):
             raise ValueError("clip_reward='max' rewards the best clip, a clip selector the requested one: pick one")
         self.policy_dt = 1.0 / settings.policy_hz
         self.max_steps = int(round(settings.time_limit_s * settings.policy_hz))
+        # Where each env's reference stands: moved onto the character at each new cycle of a looping clip.
+        self.root_sync = ReferenceRootSync(n, device, position=settings.sync_root_position,
+                                           rotation=settings.sync_root_rotation)
         self.max_step_reward = 1.0  # imitation and task weights are normalized so a perfect step scores 1
 
         # Per-env episode bookkeeping.
@@ -193,8 +203,12 @@ class MimicEnv(EnvBase):
         return min(self.max_steps, int(math.floor(horizon_s * self.settings.policy_hz + 1e-9)))
 
     def reference_state(self) -> CharacterState:
-        """The reference motion at every env's current time."""
-        return self.library.sample(self.clip_ids, self.motion_time)
+        """The reference motion at every env's current time, where it stands for that env (root sync applied)."""
+        return self.root_sync.apply(self.library.sample(self.clip_ids, self.motion_time))
+
+    def set_time_limit(self, seconds: float) -> None:
+        """Training episodes are truncated after ``seconds`` from now on (the trainer's annealed time limit)."""
+        self.max_steps = max(1, int(round(seconds * self.settings.policy_hz)))
 
     def goal_markers(self, env_id: int = 0) -> list[Marker]:
         """What a video of env ``env_id`` draws of its task's goal now, env-local ([] for a task that shows none)."""
@@ -210,7 +224,8 @@ class MimicEnv(EnvBase):
         return goal_caption(self.task, self.sim.get_state(), env_id)
 
     def _reference_ahead(self) -> CharacterState:
-        """The reference one policy step after every env's current time (sampled once per step, then cached)."""
+        """The library's reference one policy step after every env's current time (sampled once per step, then
+        cached), before the root sync moves it: its joints are the same either way."""
         if self._ref_ahead is None:
             times = self.start_time + (self.step_count + 1).double() * self.policy_dt
             self._ref_ahead = self.library.sample(self.clip_ids, times)
@@ -230,6 +245,7 @@ class MimicEnv(EnvBase):
             "joint_qd": state.joint_qd.clone(),
             "rng": self.rng.get_state(),
             "sim_failures": torch.tensor(self.sim_failures),
+            **{f"root_sync.{key}": value for key, value in self.root_sync.state().items()},
         }
         if self.task is not None:
             resume.update({f"task.{key}": value for key, value in self.task.get_resume_state().items()})
@@ -257,6 +273,8 @@ class MimicEnv(EnvBase):
                             state["joint_qd"].to(self.device))
         self.rng.set_state(state["rng"].cpu() if self.device.type == "cpu" else state["rng"])
         self.sim_failures = int(state["sim_failures"])
+        self.root_sync.load_state({key[len("root_sync."):]: value for key, value in state.items()
+                                   if key.startswith("root_sync.")})
 
     # ------------------------------------------------------------------ TorchRL hooks
     def _set_seed(self, seed: int | None):
@@ -303,6 +321,7 @@ class MimicEnv(EnvBase):
         self.clip_ids[env_ids] = clips
         self.start_time[env_ids] = start
         self.step_count[env_ids] = 0
+        self.root_sync.reset(env_ids)
         ref = lib.sample(clips, start)
         # Both starts copy the reference pose *and* velocities; without RSI the time is always the clip start.
         # On a terrain the pose is lifted onto the highest ground under any of its bodies.
@@ -330,15 +349,22 @@ class MimicEnv(EnvBase):
         self.step_count += 1
         self._ref_ahead = None
         state = self.sim.get_state()
+        if self.root_sync.enabled:
+            lib, time = self.library, self.motion_time
+            due = new_cycle(lib.durations[self.clip_ids], lib.loop[self.clip_ids], time - self.policy_dt, time)
+            self.root_sync.sync(due, state, ref)
+        ref = self.root_sync.apply(ref)
 
         failed = ~state.is_finite() | (state.body_lin_vel.norm(dim=-1).amax(-1) > self.settings.max_body_speed)
+        if self.terrain is not None:
+            ground_ref, ground_sim = self._ground_under(ref), self._ground_under(state)
+            ref = raised(ref, ground_ref)
         if self.multi_clip is not None:
-            reward, terms = self.multi_clip(state, self.clip_ids, self.motion_time)
+            reward, terms = self.multi_clip(state, self.clip_ids, self.motion_time, self.root_sync.apply)
         elif self.terrain is None:
             reward, terms = self.imitation_reward(state, ref)
         else:
-            ground_ref, ground_sim = self._ground_under(ref), self._ground_under(state)
-            reward, terms = self.imitation_reward(state, raised(ref, ground_ref), ground_sim - ground_ref)
+            reward, terms = self.imitation_reward(state, ref, ground_sim - ground_ref)
         terms["imitation"] = reward
         if self.task is not None:
             terms["task"] = self.task.reward(state)
@@ -350,6 +376,8 @@ class MimicEnv(EnvBase):
         if self.settings.et and self.terrain is not None:
             # A root this low is down a gap or in the pit beside the beam, whose floor a character could walk on.
             fell = fell | (state.root_pos[:, 2] < self.terrain.fall_height)
+        if self.settings.et and self.settings.tracking_termination_m is not None:
+            fell = fell | self._off_track(state, ref, self.settings.tracking_termination_m)
         truncated = self.step_count >= self.max_steps
         if self.clip_selector is None:  # a selector restarts an ended clip (_follow_requests)
             truncated = truncated | self._clip_over()
@@ -389,6 +417,11 @@ class MimicEnv(EnvBase):
         """The step's "reward_terms" entry: ``terms`` (name -> [N]) as [N, 1] values."""
         return TensorDict({name: terms[name].unsqueeze(-1) for name in self.reward_term_names},
                           batch_size=self.batch_size, device=self.device)
+
+    @staticmethod
+    def _off_track(state: CharacterState, ref: CharacterState, distance: float) -> torch.Tensor:
+        """[N] bool: some body's origin is farther than ``distance`` m from its reference's."""
+        return (state.body_pos - ref.body_pos).square().sum(-1).amax(-1) > distance * distance
 
     def _clip_over(self) -> torch.Tensor:
         """[N] bool: the env's clip does not loop and its time has reached the clip's end."""

@@ -14,6 +14,8 @@ share of the wins.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import torch
 
 from mimic.envs.rewards import ImitationReward
@@ -63,14 +65,18 @@ class MultiClipReward:
         # The winner of every env's last step; -1 until its first step after a reset.
         self.winner = torch.full((num_envs,), -1, dtype=torch.long, device=library.device)
 
-    def __call__(self, sim: CharacterState, lead_clip: torch.Tensor, lead_time: torch.Tensor
+    def __call__(self, sim: CharacterState, lead_clip: torch.Tensor, lead_time: torch.Tensor,
+                 placed: Callable[[CharacterState, torch.Tensor], CharacterState] | None = None
                  ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """(r_I [N], the winning clip's term rewards name -> [N]) of simulated states ``sim`` against every clip at
-        the phase lead clip ``lead_clip`` [N] has at ``lead_time`` [N]; remembers the winners for the metrics."""
+        the phase lead clip ``lead_clip`` [N] has at ``lead_time`` [N]; remembers the winners for the metrics.
+        ``placed(ref, rows)``: where the library's reference rows stand for env ``rows`` (the env's root sync)."""
         n, c = sim.batch_size, self.num_clips
         times = same_phase_times(self.library.durations, self.library.loop, lead_clip, lead_time)
         ref = self.library.sample(self._clips.repeat(n), times.reshape(-1))
         rows = torch.arange(n, device=self._clips.device).repeat_interleave(c)
+        if placed is not None:
+            ref = placed(ref, rows)
         total, terms = self.imitation(sim.index(rows), ref)
         reward, best_terms, self.winner = max_over_clips(total.view(n, c),
                                                          {k: v.view(n, c) for k, v in terms.items()})
