@@ -1,12 +1,11 @@
 #!/usr/bin/env bash
-# Device side, first thing of call 2 (carry .gpu/2): unpack the staged packages and the pybullet clip shim, write
-# ~/gpu-env.sh (source it in every later call) and record the machine in $OUT/gpu.txt. Sourced by the call-2
-# scripts, so T0 (the call's start) is theirs.
+# Device side, first thing of call 2 (carry .gpu/2; call 1 carried .gpu/1): unpack the staged packages and the clip
+# shim, write ~/gpu-env.sh (source it in every later call) and record the machine in $OUT/gpu.txt.
 bash .gpu/2/install.sh || exit 3
 mkdir -p ~/pyb && cp -r .gpu/2/pyb/* ~/pyb/
 echo "export PYTHONPATH=\$HOME/pyb:\$PYTHONPATH PYTHONUNBUFFERED=1" >> ~/gpu-env.sh
 source ~/gpu-env.sh
+date +%s > /tmp/lease_t0
 nvidia-smi --query-gpu=name,memory.total --format=csv,noheader | tee $OUT/gpu.txt
 nproc | tee -a $OUT/gpu.txt; lscpu | grep "Model name" | tee -a $OUT/gpu.txt
 python -c "import torch, warp, newton, torchrl; print('torch', torch.__version__, 'warp', warp.__version__, 'newton', newton.__version__, 'torchrl', torchrl.__version__)" | tee -a $OUT/gpu.txt
-echo "install done at $(( $(date +%s) - T0 )) s" | tee -a $OUT/gpu.txt
