@@ -11,13 +11,17 @@
     # humanoid (benchmarks/paper_table2.yaml) beside them, one MP4 per run with the reference as a ghost:
     python scripts/bench_skills.py report --root /tmp/skills --out benchmarks/SKILLS.md --card "NVIDIA H200" \\
         --videos benchmarks/videos
-    # pack: metrics, configs, log tails and slim checkpoints (actor only, float16 weights) for the trip back from a
-    # lent machine, in tarballs of at most --max-mb each:
-    python scripts/bench_skills.py pack --root /tmp/skills --out $OUT
+    # pack: metrics, configs, log tails and slim checkpoints (float16 actor and critic) for the trip back from a lent
+    # machine, in files of at most --max-mb MiB each (exactly), at most --max-files of them; then, back home, unpack:
+    python scripts/bench_skills.py pack --root /tmp/skills --out $OUT --max-mb 15 --max-files 8
+    python scripts/bench_skills.py unpack --parts received/skills_* --into runs/skills
 
 A run is ``NAME SECONDS [OVERRIDE ...]``: NAME is the run's directory under --root and, unless an override sets
 ``skill=``, the skill; SECONDS is its training budget (``train.max_wall_seconds``, which counts across resumes).
 Overrides after ``--`` apply to every run. Each run is ``scripts/train.py`` in its own process (log: ROOT/NAME.log).
+
+Each packed part is a .tar.gz of its own (``tar xzf`` reads it); a single file larger than --max-mb goes into a
+tarball cut into chunks ``skills_N.tar.gz.001of00K`` ...: ``cat skills_N.tar.gz.* | tar xz`` (or ``unpack``).
 """
 
 from __future__ import annotations
@@ -25,9 +29,11 @@ from __future__ import annotations
 import argparse
 import copy
 import functools
+import gzip
 import io
 import math
 import os
+import re
 import shlex
 import subprocess
 import sys
@@ -419,6 +425,70 @@ def write_table(out: str | None, lines: list[str]) -> None:
         print(f"wrote {out}")
 
 
+# ------------------------------------------------------------------------------------------------ pack / unpack
+# Each part is a valid .tar.gz on its own (so a lost part loses only its own files) whose size is known exactly
+# before it is written: every tar member is gzip-compressed as its own gzip member, and concatenated gzip members
+# are one gzip stream to every reader (gzip -d, tar xz, Python's tarfile), so a part's size is the sum of its
+# members' compressed sizes. A member larger than the limit alone goes into a tarball of its own, cut into byte
+# chunks NAME.tar.gz.001of003 ... that `cat` rejoins in name order.
+PART_PREFIX = "skills"
+_TAR_END = gzip.compress(b"\0" * (2 * tarfile.BLOCKSIZE), mtime=0)  # a tar archive ends with two zero blocks
+_CHUNK = re.compile(r"^(?P<stem>.+\.tar\.gz)\.(?P<k>\d{3})of(?P<n>\d{3})$")
+
+
+def gz_member(name: str, data: bytes, mtime: float) -> bytes:
+    """One file as a gzip-compressed tar member (header, data, padding to the tar block size)."""
+    info = tarfile.TarInfo(name)
+    info.size, info.mtime, info.mode = len(data), int(mtime), 0o644
+    block = info.tobuf(tarfile.GNU_FORMAT) + data + b"\0" * (-len(data) % tarfile.BLOCKSIZE)
+    return gzip.compress(block, compresslevel=6, mtime=0)
+
+
+def plan_parts(members: list[bytes], limit: int) -> list[list[int]]:
+    """Members (their indices, in order) of each part: a part closes before the next member would take it over
+    ``limit`` bytes; a member too large for any part is a part alone (written in chunks)."""
+    parts: list[list[int]] = []
+    size = limit + 1  # no part open
+    for i, blob in enumerate(members):
+        if size + len(blob) > limit:
+            parts.append([])
+            size = len(_TAR_END)
+        parts[-1].append(i)
+        size += len(blob)
+    return parts
+
+
+def part_files(parts: list[list[int]], members: list[bytes], limit: int) -> list[tuple[str, bytes]]:
+    """(file name, content) of every file the parts take: one .tar.gz per part, or a part's chunks."""
+    files = []
+    for number, indices in enumerate(parts, start=1):
+        name = f"{PART_PREFIX}_{number}.tar.gz"
+        data = b"".join(members[i] for i in indices) + _TAR_END
+        if len(data) <= limit:
+            files.append((name, data))
+            continue
+        chunks = [data[k:k + limit] for k in range(0, len(data), limit)]
+        files.extend((f"{name}.{k:03d}of{len(chunks):03d}", c) for k, c in enumerate(chunks, start=1))
+    return files
+
+
+def run_files(root: Path, run_dir: Path) -> list[tuple[str, bytes, float]]:
+    """(name in the archive, content, mtime) of what travels back of one run: metrics, config, the log's tail and
+    a slim checkpoint (actor and critic, float16 weights) of its newest checkpoint."""
+    n = run_dir.name
+    out = [(f"{n}/{f}", (run_dir / f).read_bytes(), (run_dir / f).stat().st_mtime)
+           for f in (METRICS_FILE, "config.yaml") if (run_dir / f).exists()]
+    log = root / f"{n}.log"
+    if log.exists():
+        # The progress bar's carriage-return lines are most of a log; keep the rest.
+        kept = [ln for ln in log.read_text(errors="replace").splitlines() if "\r" not in ln and "it/s" not in ln]
+        out.append((f"{n}.log", "\n".join(kept[-200:]).encode(), log.stat().st_mtime))
+    ckpts = list_checkpoints(run_dir)
+    if ckpts:
+        out.append((f"{n}/checkpoints/{ckpts[-1].name}", slim_checkpoint(ckpts[-1]), ckpts[-1].stat().st_mtime))
+    return out
+
+
 def slim_checkpoint(path: Path) -> bytes:
     from mimic.algos.checkpoint import load_checkpoint, slim_checkpoint_bytes
 
@@ -427,39 +497,58 @@ def slim_checkpoint(path: Path) -> bytes:
 
 def cmd_pack(args) -> int:
     root, out = Path(args.root), Path(args.out)
+    runs = find_runs(root)
+    if not runs:
+        raise SystemExit(f"no runs (*/{METRICS_FILE}) under {root}")
+    limit = int(args.max_mb * 2**20)
+    if limit <= len(_TAR_END):
+        raise SystemExit(f"--max-mb {args.max_mb}: too small for any tarball")
+    members = [gz_member(name, data, mtime) for run_dir in runs for name, data, mtime in run_files(root, run_dir)]
+    files = part_files(plan_parts(members, limit), members, limit)
+    if len(files) > args.max_files:
+        total = sum(len(data) for _, data in files) / 2**20
+        raise SystemExit(f"packing {len(runs)} runs ({total:.1f} MiB compressed) needs {len(files)} files of at most "
+                         f"{args.max_mb:g} MiB, more than --max-files {args.max_files}: pack fewer runs per call")
     out.mkdir(parents=True, exist_ok=True)
-    limit = args.max_mb * 2**20
-    part, size, tar = 0, 0, None
+    for name, data in files:
+        (out / name).write_bytes(data)
+        print(f"{out / name}  {len(data) / 2**20:.3f} MiB")
+    print(f"packed {len(runs)} runs into {len(files)} file(s) under {out} (each <= {args.max_mb:g} MiB); unpack: "
+          f"python scripts/bench_skills.py unpack --parts {out}/{PART_PREFIX}_* --into DIR")
+    return 0
 
-    def add(name: str, data: bytes):
-        nonlocal part, size, tar
-        if tar is None or size + len(data) > limit:
-            if tar is not None:
-                tar.close()
-            part += 1
-            size = 0
-            tar = tarfile.open(out / f"skills_{part}.tar.gz", "w:gz")
-        info = tarfile.TarInfo(name)
-        info.size = len(data)
-        tar.addfile(info, io.BytesIO(data))
-        size += len(data) // 2  # gzip of float16 weights and CSVs roughly halves them
 
-    for run_dir in find_runs(root):
-        n = run_dir.name
-        for f in (METRICS_FILE, "config.yaml"):
-            if (run_dir / f).exists():
-                add(f"{n}/{f}", (run_dir / f).read_bytes())
-        log = root / f"{n}.log"
-        if log.exists():
-            # The progress bar's carriage-return lines are most of a log; keep the rest.
-            kept = [ln for ln in log.read_text(errors="replace").splitlines() if "\r" not in ln and "it/s" not in ln]
-            add(f"{n}.log", "\n".join(kept[-200:]).encode())
-        ckpts = list_checkpoints(run_dir)
-        if ckpts:
-            add(f"{n}/checkpoints/{ckpts[-1].name}", slim_checkpoint(ckpts[-1]))
-    if tar is not None:
-        tar.close()
-    print(f"packed {len(find_runs(root))} runs into {part} part(s) under {out}")
+def archives(parts: list[Path]) -> list[tuple[str, bytes]]:
+    """(name, tar.gz content) of each archive among ``parts``: a .tar.gz as it is, chunks joined in order (all of
+    them must be there)."""
+    whole, chunks = [], {}
+    for path in parts:
+        match = _CHUNK.match(path.name)
+        if match:
+            chunks.setdefault(str(path.parent / match["stem"]), {})[int(match["k"])] = (int(match["n"]), path)
+        elif path.name.endswith(".tar.gz"):
+            whole.append((str(path), path.read_bytes()))
+        else:
+            raise SystemExit(f"{path}: not a part that pack writes (*.tar.gz or *.tar.gz.NNNofNNN)")
+    for stem, found in sorted(chunks.items()):
+        count = next(iter(found.values()))[0]
+        if sorted(found) != list(range(1, count + 1)):
+            missing = sorted(set(range(1, count + 1)) - set(found))
+            raise SystemExit(f"{stem}: chunks {missing} of {count} are missing")
+        whole.append((stem, b"".join(found[k][1].read_bytes() for k in range(1, count + 1))))
+    return sorted(whole)
+
+
+def cmd_unpack(args) -> int:
+    into = Path(args.into)
+    into.mkdir(parents=True, exist_ok=True)
+    for name, data in archives([Path(p) for p in args.parts]):
+        try:
+            with tarfile.open(fileobj=io.BytesIO(data), mode="r:gz") as tar:
+                tar.extractall(into, filter="data")  # refuses absolute paths and links out of ``into``
+        except (tarfile.TarError, OSError, EOFError) as exc:
+            raise SystemExit(f"{name}: not a readable tarball ({exc})") from None
+        print(f"unpacked {name} into {into}")
     return 0
 
 
@@ -497,13 +586,17 @@ def main(argv=None) -> int:
     p = sub.add_parser("pack", help="pack results and slim checkpoints for transfer")
     p.add_argument("--root", required=True)
     p.add_argument("--out", required=True)
-    p.add_argument("--max-mb", type=float, default=15.0)
+    p.add_argument("--max-mb", type=float, default=15.0, help="the largest file written, in MiB (exact)")
+    p.add_argument("--max-files", type=int, default=8, help="refuse to pack into more files than this")
+    u = sub.add_parser("unpack", help="unpack the files that pack wrote (chunks rejoined)")
+    u.add_argument("--parts", nargs="+", required=True, help="every file pack wrote (skills_*)")
+    u.add_argument("--into", required=True, help="folder to unpack the runs into")
     args = parser.parse_args(argv)
     if args.command == "train":
         return cmd_train(args, common)
     if common:
         raise SystemExit(f"overrides after -- are for 'train' only, got {common}")
-    return cmd_report(args) if args.command == "report" else cmd_pack(args)
+    return {"report": cmd_report, "pack": cmd_pack, "unpack": cmd_unpack}[args.command](args)
 
 
 if __name__ == "__main__":
