@@ -78,9 +78,7 @@ def cmd_report(args) -> int:
         progress = result.get("progress_m", math.nan)
         video = ""
         if args.videos:
-            out = Path(args.videos) / f"terrain_{run_dir.name}.mp4"
-            bench_skills._replay_main()([f"run={run_dir}", f"out={out}", f"device={args.device}"])
-            video = f"`{out}`"
+            video = bench_skills.render_video(run_dir, Path(args.videos) / f"terrain_{run_dir.name}.mp4", args.device)
         rate = statistics.median([r["samples_per_s"] for r in rows[-20:]]) if rows else math.nan
         lines.append(f"| {run_dir.name} | {terrain} | {result['skill']} | {result['samples'] / 1e6:.1f}M "
                      f"| {rows[-1]['wall_s'] / 60 if rows else math.nan:.1f} min | {rate:.0f} | {result['nr']:.3f} "

@@ -97,10 +97,8 @@ def cmd_report(args) -> int:
             continue
         video = ""
         if args.videos:
-            out = Path(args.videos) / f"throw_{variant}.mp4"
-            bench._replay_main()([f"run={root / run_name(variant, args.seeds[0])}", f"out={out}",
-                                  f"device={args.device}"])
-            video = f"`{out}`"
+            first = root / run_name(variant, args.seeds[0])
+            video = bench.render_video(first, Path(args.videos) / f"throw_{variant}.mp4", args.device)
         cells = [mean_std([r[k] for r in results]) for k in METRICS]
         samples = statistics.fmean(r["samples"] for r in results)
         lines.append(f"| {variant} | {len(results)} | {' | '.join(cells)} | {samples / 1e6:.1f}M "
