@@ -1,17 +1,21 @@
-"""Learning curves of one run or of a sweep (e.g. the RSI / ET ablation) as a PNG.
+"""Learning curves of runs as a PNG: one run, a sweep (e.g. the RSI / ET ablation) or any set of runs, one line each.
 
     python scripts/plot.py outputs/2026-01-01/12-00-00                 # one run
     python scripts/plot.py multirun/2026-01-01/12-00-00 --x wall       # a sweep: one line per job
-    python scripts/plot.py RUN_OR_SWEEP --out curves.png
+    python scripts/plot.py runs/h100 --out ablation.png                # runs as bench_skills.py unpacks them
+    python scripts/plot.py runs/h100/walk runs/h100/walk_release runs/cpu/walk --out walk.png   # chosen runs
 
-Panels: evaluation NR, mean episode length (of the episodes that ended in each iteration), mean reward per step.
-Job labels come from Hydra's ``.hydra/overrides.yaml`` of each job (else the directory name).
+Each path is a run (a folder with metrics.csv) or a folder with runs below it. Panels: evaluation NR and
+evaluation episode length (deterministic, from the clip start), mean episode length of the training episodes that
+ended in each iteration, mean reward per step. Labels come from Hydra's ``.hydra/overrides.yaml`` of each run
+(else its folder, relative to the folder the paths share).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -24,9 +28,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mimic.algos.logger import METRICS_FILE, read_metrics  # noqa: E402
 
-PANELS = (("eval_nr", "eval NR"), ("episode_length_mean", "episode length [steps]"),
-          ("reward_mean", "reward / step"))
+PANELS = (("eval_nr", "eval NR"), ("eval_episode_length", "eval episode length [steps]"),
+          ("episode_length_mean", "training episode length [steps]"), ("reward_mean", "reward / step"))
 X_AXES = {"samples": ("samples", "samples"), "wall": ("wall_s", "training time [s]")}
+LINE_STYLES = ("-", "--", ":", "-.")  # beyond the palette's 10 colours, runs differ by line style too
 
 
 def find_runs(path: Path) -> list[Path]:
@@ -36,6 +41,14 @@ def find_runs(path: Path) -> list[Path]:
     runs = sorted(p.parent for p in path.rglob(METRICS_FILE))
     if not runs:
         raise SystemExit(f"no {METRICS_FILE} in {path} or below")
+    return runs
+
+
+def find_all_runs(paths: list[Path]) -> list[Path]:
+    """The runs of every path, each once, in the paths' order."""
+    runs: list[Path] = []
+    for path in paths:
+        runs.extend(run for run in find_runs(path) if run.resolve() not in {r.resolve() for r in runs})
     return runs
 
 
@@ -55,41 +68,52 @@ def _series(rows, x_key, y_key):
     return [p[0] for p in pts], [p[1] for p in pts]
 
 
-def plot(path: Path, x: str = "samples", out: Path | None = None) -> Path:
-    runs = find_runs(path)
-    x_key, x_label = X_AXES[x]
-    fig, axes = plt.subplots(1, len(PANELS), figsize=(5 * len(PANELS), 4), squeeze=False)
-    labels = [run_label(run, path) for run in runs]
+def _labels(runs: list[Path], root: Path) -> list[str]:
+    labels = [run_label(run, root) for run in runs]
     # Overrides shared by every job (budgets, sizes) say nothing about the comparison: keep what differs.
     common = set.intersection(*(set(lab.split()) for lab in labels)) if len(labels) > 1 else set()
-    labels = [" ".join(w for w in lab.split() if w not in common) or lab for lab in labels]
-    for i, (run, label) in enumerate(zip(runs, labels)):
+    return [" ".join(w for w in lab.split() if w not in common) or lab for lab in labels]
+
+
+def plot(paths: Path | list[Path], x: str = "samples", out: Path | None = None) -> Path:
+    """Draw the runs of ``paths`` (a run or a folder of runs, or several) into ``out`` (default: the first path's
+    ``curves_<x>.png``)."""
+    paths = [Path(paths)] if isinstance(paths, (str, os.PathLike)) else [Path(p) for p in paths]
+    runs = [run.resolve() for run in find_all_runs(paths)]
+    x_key, x_label = X_AXES[x]
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(5 * len(PANELS), 4), squeeze=False)
+    for i, (run, label) in enumerate(zip(runs, _labels(runs, Path(os.path.commonpath(runs))))):
         rows = read_metrics(run / METRICS_FILE)
+        style = {"color": f"C{i % 10}", "linestyle": LINE_STYLES[(i // 10) % len(LINE_STYLES)]}
         for ax, (y_key, _) in zip(axes[0], PANELS):
             xs, ys = _series(rows, x_key, y_key)
-            # One colour per job in every panel, also when a job has no points in some panel.
-            ax.plot(xs, ys, label=label, color=f"C{i % 10}", marker="." if y_key == "eval_nr" else None)
+            # One colour per run in every panel, also when a run has no points in some panel.
+            ax.plot(xs, ys, label=label, marker="." if y_key.startswith("eval_") else None, **style)
     for ax, (_, title) in zip(axes[0], PANELS):
         ax.set_xlabel(x_label)
         ax.set_title(title)
         ax.grid(alpha=0.3)
     axes[0][0].set_ylim(0.0, 1.05)
     axes[0][0].legend(fontsize=8)
-    fig.suptitle(str(path))
+    fig.suptitle(" ".join(str(p) for p in paths))
     fig.tight_layout()
-    out = out or path / f"curves_{x}.png"
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
+    out = Path(out or paths[0] / f"curves_{x}.png")
+    try:
+        fig.savefig(out, dpi=120)
+    except OSError as exc:
+        raise SystemExit(f"cannot write {out} ({exc.strerror or exc}); pass --out") from None
+    finally:
+        plt.close(fig)
     return out
 
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("path", type=Path, help="a run directory or a sweep directory")
+    parser.add_argument("paths", type=Path, nargs="+", help="runs, or folders with runs below them")
     parser.add_argument("--x", choices=sorted(X_AXES), default="samples")
-    parser.add_argument("--out", type=Path, default=None, help="PNG path (default: <path>/curves_<x>.png)")
+    parser.add_argument("--out", type=Path, default=None, help="PNG path (default: <first path>/curves_<x>.png)")
     args = parser.parse_args(argv)
-    print(plot(args.path, args.x, args.out))
+    print(plot(args.paths, args.x, args.out))
 
 
 if __name__ == "__main__":
