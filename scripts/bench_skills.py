@@ -508,7 +508,11 @@ def cmd_pack(args) -> int:
     if len(files) > args.max_files:
         total = sum(len(data) for _, data in files) / 2**20
         raise SystemExit(f"packing {len(runs)} runs ({total:.1f} MiB compressed) needs {len(files)} files of at most "
-                         f"{args.max_mb:g} MiB, more than --max-files {args.max_files}: pack fewer runs per call")
+                         f"{args.max_mb:g} MiB, more than --max-files {args.max_files}: raise --max-mb or pack a --root "
+                         "with fewer runs")
+    stale = sorted(out.glob(f"{PART_PREFIX}_*"))
+    if stale:  # their parts would mix with these when unpacked together
+        raise SystemExit(f"{out} already holds packed parts ({stale[0].name} ...): pack into an empty --out")
     out.mkdir(parents=True, exist_ok=True)
     for name, data in files:
         (out / name).write_bytes(data)

@@ -88,6 +88,13 @@ def test_more_files_than_allowed_is_refused_before_writing(bench, root, tmp_path
     assert not out.exists()
 
 
+def test_packing_over_earlier_parts_is_refused(bench, root, tmp_path):
+    out = tmp_path / "out"
+    bench.main(["pack", "--root", str(root), "--out", str(out)])
+    with pytest.raises(SystemExit, match="already holds packed parts"):
+        bench.main(["pack", "--root", str(root), "--out", str(out)])
+
+
 def test_unpack_refuses_missing_chunks_and_foreign_files(bench, root, tmp_path):
     out = tmp_path / "out"
     bench.main(["pack", "--root", str(root), "--out", str(out), "--max-mb", str(LIMIT_MB)])
