@@ -130,7 +130,7 @@ class EnvCfg:
     # At each new cycle of a looping clip the reference's horizontal root position is set to the character's, so
     # world-frame terms measure tracking, not drift accumulated over earlier cycles (the release's
     # sync_char_root_pos); in training and in evaluation
-    sync_root_position: bool = False
+    sync_root_position: bool = True
     sync_root_rotation: bool = False  # ... and its heading turned to the character's (the release: off)
     # Tracking-error termination (MimicKit's pose termination; null: off): a body whose origin is farther than
     # this many metres from its reference's ends the episode as a fall does, under ET
@@ -180,7 +180,7 @@ class PPOCfg:
     desired_kl: Optional[float] = spec(0.02, gt=0)  # KL target per minibatch of the adaptive actor lr (null: fixed)
     actor_hidden: List[int] = spec(lambda: [1024, 512], ge=1)  # actor hidden layer sizes (paper)
     critic_hidden: List[int] = spec(lambda: [1024, 512], ge=1)  # critic hidden layer sizes (paper)
-    action_std: float = spec(0.01, gt=0)  # std of the Gaussian policy in normalised action units (paper: 0.05)
+    action_std: float = spec(0.05, gt=0)  # std of the Gaussian policy in normalised action units (paper, release)
     learn_std: bool = False  # learn the std (paper: fixed)
     actor_out_init: float = spec(0.0, ge=0)  # last actor layer ~ U(-x, x); 0: the untrained policy acts exactly 0
     obs_norm_clip: float = spec(5.0, gt=0)  # clamp normalised observations at +- this many std
@@ -673,7 +673,7 @@ def _same(key: str, run_value, value) -> bool:
 
 # What a run saved before these keys existed did; its config gets these values, not the defaults of later runs.
 _BEFORE_THE_KEY = {"env.reference_action_obs": False, "env.residual_action": False, "env.sim_threads": 1,
-                   "algo.hidden_precision": HiddenPrecision.float32.name}
+                   "algo.hidden_precision": HiddenPrecision.float32.name, "env.sync_root_position": False}
 
 
 def run_config(saved: Mapping) -> DictConfig:

@@ -24,7 +24,7 @@ def plain(node):
 
 
 def test_yardstick_takes_the_reward_file_and_the_tasks_reward_options(bench):
-    run = saved("character=dragon", "task=heading")
+    run = saved("character=dragon", "task=heading", "env.sync_root_position=false", "reward=paper")
     release = bench.yardstick_config(run, "deepmimic_release")
     assert release.reward.terms.root.weight == 0.2 and release.reward.include_root_rotation
     assert release.reward.terms.com.frame == "heading"  # conf/task/heading.yaml's, over the release's world
@@ -37,7 +37,7 @@ def test_yardstick_takes_the_reward_file_and_the_tasks_reward_options(bench):
 
 
 def test_yardstick_of_the_runs_own_reward_changes_only_the_root_sync(bench):
-    run = saved("reward=deepmimic_release", "task=heading")
+    run = saved("reward=deepmimic_release", "task=heading", "env.sync_root_position=false")
     own, scored = plain(run_config(run)), plain(bench.yardstick_config(run, "deepmimic_release"))
     assert scored["env"].pop("sync_root_position") and not own["env"].pop("sync_root_position")
     assert scored == own

@@ -190,13 +190,13 @@ def test_every_key_has_exactly_one_default():
                                               f"{default!r} in mimic/config.py")
                 checked += 1
     assert checked > 200
-    # ... and the defaults are those a plain run has always used (conf/config.yaml and conf/algo/ppo.yaml set
-    # them before they moved into the schema).
+    # ... and the defaults are the ones measured for them (benchmarks/CPU.md; the recipe: benchmarks/RECIPE.md).
     cfg = compose_cfg()
     assert (cfg.env.num_envs, cfg.env.sim_threads, cfg.env.reference_action_obs, cfg.env.residual_action) == (
         128, 2, True, True)
     assert (cfg.algo.num_epochs, cfg.algo.action_std, cfg.algo.desired_kl, cfg.algo.hidden_precision.name) == (
-        3, 0.01, 0.02, "auto")
+        3, 0.05, 0.02, "auto")
+    assert (cfg.algo.gamma, cfg.env.sync_root_position, cfg.env.sync_root_rotation) == (0.95, True, False)
     assert cfg.train.steps_per_env == 16 and cfg.train.checkpoint_every_s == 60
 
 

@@ -154,8 +154,9 @@ def test_the_reference_follows_the_character_at_a_new_cycle(eval_mode):
     assert torch.equal(env.reference_state().root_pos[0], env.library.sample(env.clip_ids, env.motion_time).root_pos[0])
 
 
-def test_off_by_default_and_switchable():
-    env = walk_env(num_envs=1)
+def test_on_by_default_and_switchable():
+    assert walk_env(num_envs=1).root_sync.enabled
+    env = walk_env("env.sync_root_position=false", num_envs=1)
     assert not env.root_sync.enabled
     td = env.reset()
     shift_character(env, torch.tensor([0]), 0.6)

@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# Device side, first thing of call 2 (carry .gpu/2; call 1 carried .gpu/1): unpack the staged packages and the clip
-# shim, write ~/gpu-env.sh (source it in every later call) and record the machine in $OUT/gpu.txt.
-bash .gpu/2/install.sh || exit 3
-mkdir -p ~/pyb && cp -r .gpu/2/pyb/* ~/pyb/
+# Device side, first thing of the call that carries the last staged part (.gpu/N, after calls that carried
+# .gpu/1 ... .gpu/N-1): unpack the staged packages and the clip shim, write ~/gpu-env.sh (source it in every later
+# call) and record the machine in $OUT/gpu.txt.
+last=$(ls -d .gpu/*/ 2>/dev/null | sort -V | tail -1)
+[ -n "$last" ] && [ -f ${last}install.sh ] || { echo "no staged last part here: carry it (.gpu/N)"; exit 3; }
+bash ${last}install.sh || exit 3
+mkdir -p ~/pyb && cp -r ${last}pyb/* ~/pyb/
 echo "export PYTHONPATH=\$HOME/pyb:\$PYTHONPATH PYTHONUNBUFFERED=1" >> ~/gpu-env.sh
 source ~/gpu-env.sh
 date +%s > /tmp/lease_t0
