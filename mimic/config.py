@@ -254,6 +254,9 @@ class CharacterCfg:
     fall_contact_bodies: List[str] = MISSING  # bodies whose ground contact ends an episode (a skill may override)
     skills: Dict[str, str] = MISSING  # skill -> clip name or file
     retarget: Optional[RetargetCfg] = None  # how its clips are made from another character's (null: they are not)
+    # 'root' and every actuated joint -> its weight in the pose and velocity terms of a reward that takes them from
+    # the character (reward.joint_weights_from: character), summing to 1; null: all alike (mimic.envs.character)
+    reward_joint_weights: Optional[Dict[str, float]] = None
 
 
 @dataclass
@@ -300,6 +303,9 @@ class RewardCfg:
 
     terms: Dict[str, RewardTermCfg] = MISSING  # term name -> its weight, scale and options
     include_root_rotation: bool = MISSING  # the pose and velocity terms include the root's rotation
+    # where the pose and velocity terms' per-joint weights come from: character (its reward_joint_weights, which
+    # fit any character) or null (joint_weights below)
+    joint_weights_from: Optional[str] = spec(None, choices=("character",))
     joint_weights: Optional[Dict[str, float]] = None  # joint (and 'root') -> weight in pose / velocity (null: all 1)
 
 

@@ -29,6 +29,14 @@ def humanoid_layout() -> JointLayout:
     return Skeleton.from_mjcf(ASSETS_DIR / "characters" / "humanoid.xml").layout
 
 
+@functools.cache
+def humanoid_joint_weights() -> dict[str, float]:
+    """The humanoid's reward_joint_weights ('root' and every joint), as its character config gives them."""
+    from mimic.envs.character import load_character
+
+    return load_character("humanoid").reward_joint_weights
+
+
 def random_state(layout: JointLayout, n: int = 4, num_bodies: int = HUMANOID_BODIES, seed: int = 0) -> CharacterState:
     g = torch.Generator().manual_seed(seed)
 

@@ -378,11 +378,29 @@ def _bad(cfg, edit):
         (lambda c: c["joints"]["neck"].update(stiffness=1),
          r"character\.joints\.neck\.stiffness: Key 'stiffness' not in 'JointCfg'"),
         (lambda c: c.update(armature="light"), r"character\.armature: .*Float"),
+        (lambda c: c["reward_joint_weights"].pop("root"),
+         r"reward_joint_weights: must name 'root'.*missing \['root'\]"),
+        (lambda c: c["reward_joint_weights"].update(right_wrist=0.0),
+         r"reward_joint_weights: .*unknown \['right_wrist'\]"),
+        (lambda c: c["reward_joint_weights"].update(root=1.0), r"reward_joint_weights: weights must sum to 1 \(divide"),
+        (lambda c: c["reward_joint_weights"].update(neck=-0.0625, chest=0.229167),
+         r"reward_joint_weights: weights must be >= 0"),
+        (lambda c: c["reward_joint_weights"].update(neck="heavy"), r"character\.reward_joint_weights\.neck: .*Float"),
     ],
 )
 def test_bad_configs_name_the_key(humanoid_cfg, edit, message):
     with pytest.raises(ValueError, match=message):
         load_character(_bad(humanoid_cfg, edit))
+
+
+def test_reward_joint_weights_are_the_yamls_or_uniform(humanoid, humanoid_cfg):
+    """As written when the yaml gives them (the release's DiffWeights / 4.8), root first then MJCF order; without
+    them the root and every joint weigh alike, summing to 1."""
+    assert list(humanoid.reward_joint_weights) == ["root", *humanoid.joint_names]
+    assert humanoid.reward_joint_weights["root"] == 0.208333 and humanoid.reward_joint_weights["neck"] == 0.0625
+    uniform = load_character(_bad(humanoid_cfg, lambda c: c.pop("reward_joint_weights"))).reward_joint_weights
+    assert list(uniform) == ["root", *humanoid.joint_names]
+    assert set(uniform.values()) == {1.0 / 13} and sum(uniform.values()) == pytest.approx(1.0)
 
 
 def test_missing_mjcf_file(humanoid_cfg):

@@ -8,6 +8,7 @@ import typing
 from pathlib import Path
 
 import pytest
+import torch
 from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException
 from omegaconf import MISSING, OmegaConf
@@ -16,7 +17,10 @@ from omegaconf.errors import ConfigKeyError, ValidationError
 import mimic.config  # noqa: F401  (registers base_config)
 from mimic import CONF_DIR, PROJECT_ROOT
 from mimic.config import Estimator, validate_config
+from mimic.envs.character import load_character
+from mimic.envs.rewards import ImitationReward
 from mimic.errors import ConfigError
+from tests.character_states import random_state
 
 
 def compose_cfg(overrides=()):
@@ -142,6 +146,29 @@ def test_every_group_option_composes_and_validates():
     choices += [[f"task={t}", f"terrain={g}"] for t in options("task") for g in options("terrain")]
     seen = {tuple(o) for o, _ in compose_all(choices)}
     assert len(seen) == len(choices) and len(choices) > 25
+
+
+def test_every_character_builds_the_imitation_reward_of_every_reward_option():
+    """Each reward option fits every character: its per-joint weights line up with the character's joints (the
+    released reward's from the character: its yaml's, else the same for the root and every joint, summing to 1),
+    and a perfect imitation scores 1."""
+    choices = [[f"character={c}", f"reward={r}"] for c in options("character") for r in options("reward")]
+    built, uniform = 0, set()
+    for _, cfg in compose_all(choices):
+        character = load_character(cfg.character)
+        reward = ImitationReward.of_character(cfg.reward, character)
+        inputs = reward.inputs
+        if cfg.reward.joint_weights_from == "character":
+            weights = dict(zip(character.joint_names, inputs.joint_weights.tolist()))
+            assert inputs.root_weight + sum(weights.values()) == pytest.approx(1.0, abs=1e-4)
+            if cfg.character.reward_joint_weights is None:
+                assert all(w == pytest.approx(inputs.root_weight) for w in weights.values())
+                uniform.add(character.name)
+        state = random_state(character.layout, n=2, num_bodies=character.num_bodies)
+        total, _ = reward(state, state.clone())
+        torch.testing.assert_close(total, torch.ones(2))
+        built += 1
+    assert built == len(choices) and uniform >= {"atlas", "trex", "dragon"}
 
 
 @pytest.mark.slow

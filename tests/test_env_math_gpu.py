@@ -7,7 +7,7 @@ from omegaconf import OmegaConf
 from mimic.envs.actions import ActionMap
 from mimic.envs.observations import mimic_observation
 from mimic.envs.rewards import ImitationReward
-from tests.character_states import HUMANOID_EE, humanoid_layout, random_state
+from tests.character_states import HUMANOID_EE, humanoid_joint_weights, humanoid_layout, random_state
 from tests.test_rewards import CONF
 
 pytestmark = [pytest.mark.gpu, pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")]
@@ -18,10 +18,10 @@ def test_cuda_matches_cpu(name):
     layout = humanoid_layout()
     sim, ref = random_state(layout, n=256, seed=0), random_state(layout, n=256, seed=1)
     cfg = OmegaConf.load(CONF / f"{name}.yaml")
-    cpu = ImitationReward.from_config(cfg, layout, torch.tensor(HUMANOID_EE))(sim, ref)
-    gpu = ImitationReward.from_config(cfg, layout, torch.tensor(HUMANOID_EE), device="cuda")(
-        sim.to("cuda"), ref.to("cuda")
-    )
+    weights = humanoid_joint_weights()
+    cpu = ImitationReward.from_config(cfg, layout, torch.tensor(HUMANOID_EE), character_weights=weights)(sim, ref)
+    gpu = ImitationReward.from_config(cfg, layout, torch.tensor(HUMANOID_EE), device="cuda",
+                                      character_weights=weights)(sim.to("cuda"), ref.to("cuda"))
     torch.testing.assert_close(gpu[0].cpu(), cpu[0], atol=1e-5, rtol=1e-4)
     phase = torch.rand(256)
     torch.testing.assert_close(

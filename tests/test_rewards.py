@@ -14,6 +14,7 @@ from mimic.motion.rotations import quat_mul
 from tests.character_states import (
     HUMANOID_EE,
     axis_angle,
+    humanoid_joint_weights,
     humanoid_layout,
     move_whole_character,
     random_state,
@@ -34,7 +35,7 @@ def pair(seed=0, n=4):
 
 
 def terms_of(cfg, sim, ref, **kw):
-    return ImitationReward.from_config(cfg, LAYOUT, EE)(sim, ref, **kw)
+    return ImitationReward.from_config(cfg, LAYOUT, EE, character_weights=humanoid_joint_weights())(sim, ref, **kw)
 
 
 def rotate_joint(state, name, angle):
@@ -265,9 +266,16 @@ def test_config_errors_are_explicit():
     with pytest.raises(ConfigError, match=r"reward.terms.com.frame='root' is not allowed"):  # and its bounds
         ImitationReward.from_config(reward_cfg(com={"weight": 1.0, "scale": 1.0, "position_weight": 1.0,
                                                     "velocity_weight": 0.0, "frame": "root"}), LAYOUT, EE)
-    bad_names = OmegaConf.merge(RELEASE, {"joint_weights": {"right_wrist": 0.0}})
-    with pytest.raises(ValueError, match="right_wrist"):
+    bad_names = OmegaConf.merge(RELEASE, {"joint_weights_from": None, "joint_weights": {"right_wrist": 0.0}})
+    with pytest.raises(ConfigError, match=r"reward.joint_weights do not match .*unknown \['right_wrist'\]"):
         ImitationReward.from_config(bad_names, LAYOUT, EE)
+    both = OmegaConf.merge(RELEASE, {"joint_weights": {"chest": 1.0}})
+    with pytest.raises(ConfigError, match=r"reward.joint_weights: reward.joint_weights_from=character takes"):
+        ImitationReward.from_config(both, LAYOUT, EE, character_weights=humanoid_joint_weights())
+    with pytest.raises(ConfigError, match=r"reward.joint_weights_from='body' is not allowed"):
+        ImitationReward.from_config(OmegaConf.merge(RELEASE, {"joint_weights_from": "body"}), LAYOUT, EE)
+    with pytest.raises(ValueError, match="pass the character's reward_joint_weights"):
+        ImitationReward.from_config(RELEASE, LAYOUT, EE)
     with pytest.raises(ValueError, match="positive weight"):
         ImitationReward.from_config(reward_cfg(pose={"weight": 0.0, "scale": 1.0}), LAYOUT, EE)
 
@@ -312,9 +320,40 @@ def test_logged_term_values_are_the_term_functions_values():
 
 
 def test_release_joint_weights_sum_to_one_and_map_by_name():
-    w = RELEASE.joint_weights
+    w = humanoid_joint_weights()
+    assert RELEASE.joint_weights_from == "character"
     assert sum(w.values()) == pytest.approx(1.0, abs=1e-5)
-    assert w.right_hip == w.left_hip == pytest.approx(0.5 / 4.8, abs=1e-6)
+    assert w["right_hip"] == w["left_hip"] == pytest.approx(0.5 / 4.8, abs=1e-6)
+    inputs = ImitationReward.from_config(RELEASE, LAYOUT, EE, character_weights=w).inputs
+    assert inputs.root_weight == w["root"]
+    assert inputs.joint_weights.tolist() == torch.tensor([w[n] for n in LAYOUT.names]).tolist()
+
+
+# The humanoid's weights as conf/reward/deepmimic_release.yaml listed them before they moved to its character config.
+RELEASE_WEIGHTS_IN_THE_REWARD = {
+    "root": 0.208333, "chest": 0.104167, "neck": 0.0625, "right_shoulder": 0.0625, "right_elbow": 0.041667,
+    "left_shoulder": 0.0625, "left_elbow": 0.041667, "right_hip": 0.104167, "right_knee": 0.0625,
+    "right_ankle": 0.041667, "left_hip": 0.104167, "left_knee": 0.0625, "left_ankle": 0.041667,
+}
+
+
+def test_humanoid_release_reward_is_bit_identical_to_its_reward_config_weights():
+    """The character's weights give the humanoid exactly the released reward it had with them in the reward."""
+    explicit = OmegaConf.merge(RELEASE, {"joint_weights_from": None, "joint_weights": RELEASE_WEIGHTS_IN_THE_REWARD})
+    for seed in range(3):
+        sim, ref = random_state(LAYOUT, n=64, seed=2 * seed), random_state(LAYOUT, n=64, seed=2 * seed + 1)
+        total, terms = terms_of(RELEASE, sim, ref)
+        total_before, terms_before = ImitationReward.from_config(explicit, LAYOUT, EE)(sim, ref)
+        assert torch.equal(total, total_before)
+        assert terms.keys() == terms_before.keys()
+        assert all(torch.equal(terms[k], terms_before[k]) for k in terms)
+
+
+def test_character_weights_without_the_root_rotation_leave_out_the_root():
+    no_root = OmegaConf.merge(RELEASE, {"include_root_rotation": False})
+    inputs = ImitationReward.from_config(no_root, LAYOUT, EE, character_weights=humanoid_joint_weights()).inputs
+    assert inputs.root_weight == 0.0
+    assert inputs.joint_weights[LAYOUT.index_of("chest")].item() == pytest.approx(0.104167)
 
 
 def test_task_mix():

@@ -57,6 +57,9 @@ retarget:
   contact_speed: 1.0  # [m/s] ... and slower than this is in contact
   smooth_time: 0.05  # [s] Gaussian smoothing of the root height correction
 
+# reward_joint_weights (the released reward's per-joint weights, conf/character/humanoid.yaml) are not given: that
+# reward weighs the root and every joint alike, as DeepMimic's release had no such character to copy them from
+
 # skill -> clip: the humanoid's clips retargeted by scripts/retarget_clips.py (humanoid3d layout, neck: identity)
 skills:
   walk: atlas_walk

@@ -86,6 +86,9 @@ fall_contact_bodies: [root, chest, neck0, neck1, neck2, head, right_shoulder, ri
                       left_wing_elbow, left_wing_wrist, left_wing_tip, tail0, tail1, tail2, tail3, tail4, tail5,
                       right_hip, right_knee, left_hip, left_knee]
 
+# reward_joint_weights (the released reward's per-joint weights, conf/character/humanoid.yaml) are not given: that
+# reward weighs the root and every joint alike, as DeepMimic's release had no such character to copy them from
+
 # skill -> clip: keyframed clips written by scripts/author_creature_clips.py from assets/motions/keys/
 skills:
   walk: dragon_walk

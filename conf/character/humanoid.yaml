@@ -48,6 +48,24 @@ end_effectors: [right_ankle, left_ankle, right_wrist, left_wrist]  # bodies of t
 fall_contact_bodies: [root, chest, neck, right_shoulder, right_elbow, right_wrist, left_shoulder, left_elbow,
                       left_wrist, right_hip, right_knee, left_hip, left_knee]
 
+# weight of the root and of each joint in the pose and velocity terms of reward=deepmimic_release: humanoid3d's
+# DiffWeights (root 1, chest .5, neck .3, hip .5, knee .3, ankle .2, shoulder .3, elbow .2, wrist 0: welded here)
+# divided by their sum 4.8
+reward_joint_weights:
+  root: 0.208333
+  chest: 0.104167
+  neck: 0.0625
+  right_shoulder: 0.0625
+  right_elbow: 0.041667
+  left_shoulder: 0.0625
+  left_elbow: 0.041667
+  right_hip: 0.104167
+  right_knee: 0.0625
+  right_ankle: 0.041667
+  left_hip: 0.104167
+  left_knee: 0.0625
+  left_ankle: 0.041667
+
 # skill -> clip: a file, or a name (assets/motions/<name>.txt, else pybullet_data's motions/[<layout>_]<name>.txt)
 skills:
   backflip: backflip

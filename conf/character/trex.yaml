@@ -58,6 +58,9 @@ end_effectors: [right_ankle, left_ankle, head]  # bodies of the end-effector rew
 fall_contact_bodies: [root, chest, neck0, neck1, head, right_shoulder, right_elbow, left_shoulder, left_elbow,
                       tail0, tail1, tail2, tail3, tail4, right_hip, right_knee, left_hip, left_knee]
 
+# reward_joint_weights (the released reward's per-joint weights, conf/character/humanoid.yaml) are not given: that
+# reward weighs the root and every joint alike, as DeepMimic's release had no such character to copy them from
+
 # skill -> clip: keyframed clips written by scripts/author_creature_clips.py from assets/motions/keys/
 skills:
   walk: trex_walk

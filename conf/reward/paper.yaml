@@ -9,5 +9,5 @@ terms:
   end_effector: {weight: 0.15, scale: 40.0, frame: world, reduce: sum}
   # err = ||p_ref_com - p_com||^2, world frame (frame: heading compares offsets from the root, conf/task/heading.yaml)
   com: {weight: 0.1, scale: 10.0, position_weight: 1.0, velocity_weight: 0.0, frame: world}
-joint_weights: null  # null: every joint weighs 1
+joint_weights: null  # null: every joint weighs 1 (joint_weights_from: character for the character's own weights)
 include_root_rotation: false  # the paper's pose and velocity terms cover the joints only

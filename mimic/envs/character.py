@@ -60,6 +60,7 @@ class Character:
     fall_contact_body_ids: tuple[int, ...]  # body indices; a skill's own list overrides it (envs/factory.py)
     clip_joint_map: dict[str, int]  # clip joint name -> index into joint_names
     skills: dict[str, str]  # skill -> clip name or path, as configured
+    reward_joint_weights: dict[str, float]  # 'root' and each joint -> its pose / velocity weight, summing to 1
 
     # ----- structure, forwarded from the skeleton
     @property
@@ -163,6 +164,7 @@ def load_character(name_or_cfg: str | Mapping[str, Any] | CharacterCfg) -> Chara
         if not path.is_file():
             raise ConfigError(f"unknown character '{name_or_cfg}' (available: {available_characters()})")
         cfg = OmegaConf.load(path)
+        cfg.pop("defaults", None)  # which options of other groups it picks: Hydra's business, not the character's
     elif isinstance(name_or_cfg, (Mapping, CharacterCfg)):
         cfg = name_or_cfg
     else:
@@ -218,6 +220,7 @@ def character_from_config(cfg: Mapping[str, Any] | CharacterCfg) -> Character:
         fall_contact_body_ids=_body_ids(cfg.fall_contact_bodies, "fall_contact_bodies", structure, label),
         clip_joint_map=_clip_joint_map(cfg.clip_joints, layout, joint_names, joint_types, label),
         skills=dict(cfg.skills),
+        reward_joint_weights=_reward_joint_weights(cfg.reward_joint_weights, joint_names, label),
     )
 
 
@@ -238,6 +241,34 @@ def _validated_gains(joints_cfg: Mapping[str, JointCfg], joint_names: tuple[str,
             raise ValueError(f"{label}: joints.{name}.limits: expected [lo, hi] with lo < hi, got {entry.limits}")
         gains[name] = entry
     return gains
+
+
+# The yaml's reward weights are used as written (the humanoid's: the release's DiffWeights divided by their sum,
+# to 6 digits), so they must already sum to 1, up to that rounding.
+_WEIGHT_SUM_TOLERANCE = 1e-4
+
+
+def _reward_joint_weights(weights: Mapping[str, float] | None, joint_names: tuple[str, ...],
+                          label: str) -> dict[str, float]:
+    """'root' then every actuated joint (MJCF order) -> its weight: the yaml's, which must name exactly those and
+    sum to 1, or, without any, 1 / (joints + 1) each. DeepMimic's release gave every character its own weights, so
+    the uniform ones are ours, for characters it never had."""
+    names = ("root", *joint_names)
+    if weights is None:
+        return {name: 1.0 / len(names) for name in names}
+    key = f"{label}: reward_joint_weights"
+    unknown = sorted(set(weights) - set(names))
+    missing = [name for name in names if name not in weights]
+    if unknown or missing:
+        raise ConfigError(f"{key}: must name 'root' and every actuated joint: unknown {unknown}, missing {missing} "
+                          f"(actuated joints: {list(joint_names)})")
+    negative = [name for name in names if weights[name] < 0]
+    if negative:
+        raise ConfigError(f"{key}: weights must be >= 0, got {({n: weights[n] for n in negative})}")
+    total = sum(weights[name] for name in names)
+    if abs(total - 1.0) > _WEIGHT_SUM_TOLERANCE:
+        raise ConfigError(f"{key}: weights must sum to 1 (divide each by their sum {total:g})")
+    return {name: float(weights[name]) for name in names}
 
 
 def _body_ids(bodies, key: str, structure: Skeleton, label: str) -> tuple[int, ...]:

@@ -119,9 +119,7 @@ class MimicEnv(EnvBase):
             task.attach(self.sim, lambda: self.motion_time)
         self.layout = character.layout.to(device)
         self.action_map = ActionMap(self.layout, character.joint_limits, device=device)
-        self.imitation_reward = ImitationReward.from_config(
-            reward_cfg, self.layout, torch.tensor(character.end_effector_ids), device=device
-        )
+        self.imitation_reward = ImitationReward.of_character(reward_cfg, character, device=device)
         self.multi_clip = MultiClipReward(library, self.imitation_reward, n) if clip_reward == "max" else None
         self.clip_selector = task if isinstance(task, ClipSelector) else None
         if self.multi_clip is not None and self.clip_selector is not None:

@@ -7,8 +7,10 @@ one in ``conf/reward/*.yaml``. MimicEnv reports every term's value per step (its
 the logs and the evaluation record as ``reward_<term>``.
 
 Two configurations live in ``conf/reward/``: ``paper.yaml`` (Peng et al. 2018, eq. 5-9) and
-``deepmimic_release.yaml`` (the released code's constants). Deliberate departures from the released code and
-its pybullet port:
+``deepmimic_release.yaml`` (the released code's constants). The released pose and velocity terms weigh each joint
+by its character's numbers (``joint_weights_from: character``: ``reward_joint_weights`` in
+``conf/character/<name>.yaml``), so one reward config fits every character. Deliberate departures from the released
+code and its pybullet port:
 
 * every rotation difference, the root's included, is the shortest arc (the port's root term treats q and -q
   as 2*pi apart);
@@ -22,7 +24,7 @@ import dataclasses
 import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import torch
 
@@ -31,6 +33,9 @@ from mimic.errors import ConfigError
 from mimic.motion.joint_layout import JointLayout
 from mimic.motion.rotations import heading_quat_inv, quat_diff_angle, quat_rotate
 from mimic.motion.state import CharacterState
+
+if TYPE_CHECKING:
+    from mimic.envs.character import Character
 
 __all__ = [
     "exp_reward",
@@ -291,23 +296,41 @@ def _options_of(name: str, term_cfg: RewardTermCfg) -> dict[str, Any]:
 
 
 def _resolve_joint_weights(
-    joint_weights: Mapping[str, float] | None, include_root: bool, layout: JointLayout, device
+    cfg: RewardCfg, layout: JointLayout, character_weights: Mapping[str, float] | None, device
 ) -> tuple[torch.Tensor | None, float]:
-    """Per-joint weights by joint NAME -> a [J] tensor in the layout's order, and the root's weight."""
+    """The pose and velocity terms' per-joint weights as a [J] tensor in the layout's order (None: every joint 1),
+    and the root's weight: from the character (``joint_weights_from: character``) or the reward's own mapping."""
+    if cfg.joint_weights_from != "character":
+        if cfg.joint_weights is not None and "root" in cfg.joint_weights and not cfg.include_root_rotation:
+            raise ConfigError("reward.joint_weights lists 'root' but reward.include_root_rotation is false")
+        return _weights_by_name(cfg.joint_weights, cfg.include_root_rotation, layout, "reward.joint_weights", device)
+    if cfg.joint_weights is not None:
+        raise ConfigError("reward.joint_weights: reward.joint_weights_from=character takes the character's weights, "
+                          "so set one of the two (the other null)")
+    if character_weights is None:
+        raise ValueError("reward.joint_weights_from=character: pass the character's reward_joint_weights")
+    # The character's weights serve every reward form: one without the root's rotation leaves out its weight.
+    return _weights_by_name(character_weights, cfg.include_root_rotation, layout, "character.reward_joint_weights",
+                            device)
+
+
+def _weights_by_name(joint_weights: Mapping[str, float] | None, include_root: bool, layout: JointLayout, key: str,
+                     device) -> tuple[torch.Tensor | None, float]:
+    """Weights by joint NAME (``key`` names them in errors) -> a [J] tensor in the layout's order, and the root's
+    weight (``joint_weights['root']``, 1 if it has none; 0 without ``include_root``)."""
     if joint_weights is None:
         return None, (1.0 if include_root else 0.0)
     by_name = {str(k): float(v) for k, v in dict(joint_weights).items()}
-    if "root" in by_name and not include_root:
-        raise ConfigError("reward.joint_weights lists 'root' but reward.include_root_rotation is false")
-    root = by_name.pop("root", 1.0) if include_root else 0.0
+    root = by_name.pop("root", 1.0)
     unknown = sorted(set(by_name) - set(layout.names))
     missing = [n for n in layout.names if n not in by_name]
     if unknown or missing:
         raise ConfigError(
-            f"reward.joint_weights do not match the character's joints: unknown {unknown}, missing {missing} "
+            f"{key} do not match the character's joints: unknown {unknown}, missing {missing} "
             f"(character joints: {list(layout.names)})"
         )
-    return torch.tensor([by_name[n] for n in layout.names], dtype=torch.float32, device=device), root
+    weights = torch.tensor([by_name[n] for n in layout.names], dtype=torch.float32, device=device)
+    return weights, (root if include_root else 0.0)
 
 
 @dataclass
@@ -325,13 +348,15 @@ class ImitationReward:
     inputs: TermInputs
 
     @staticmethod
-    def from_config(cfg: RewardCfg | Mapping, layout: JointLayout, ee_ids: torch.Tensor,
-                    device=None) -> "ImitationReward":
-        """From ``conf/reward/<name>.yaml`` (a RewardCfg, or a mapping checked against it)."""
+    def from_config(cfg: RewardCfg | Mapping, layout: JointLayout, ee_ids: torch.Tensor, device=None,
+                    character_weights: Mapping[str, float] | None = None) -> "ImitationReward":
+        """From ``conf/reward/<name>.yaml`` (a RewardCfg, or a mapping checked against it). ``character_weights``:
+        the character's ``reward_joint_weights`` (by joint name, 'root' included), which a reward with
+        ``joint_weights_from: character`` needs."""
         cfg = cfg if isinstance(cfg, RewardCfg) else typed_section(cfg, RewardCfg, "reward")
         device = device if device is not None else layout.device
         layout = layout.to(device)
-        joint_w, root_w = _resolve_joint_weights(cfg.joint_weights, cfg.include_root_rotation, layout, device)
+        joint_w, root_w = _resolve_joint_weights(cfg, layout, character_weights, device)
         inputs = TermInputs(layout, torch.as_tensor(ee_ids, dtype=torch.long, device=device), joint_w, root_w)
         weights, scales, terms = {}, {}, {}
         for name, term_cfg in cfg.terms.items():
@@ -344,6 +369,12 @@ class ImitationReward:
         if total <= 0.0:
             raise ConfigError("reward.terms: the imitation reward needs at least one term with a positive weight")
         return ImitationReward({k: w / total for k, w in weights.items()}, scales, terms, inputs)
+
+    @staticmethod
+    def of_character(cfg: RewardCfg | Mapping, character: Character, device=None) -> ImitationReward:
+        """The reward of ``cfg`` for ``character`` (its joint layout, end effectors and joint weights)."""
+        return ImitationReward.from_config(cfg, character.layout, torch.tensor(character.end_effector_ids),
+                                           device=device, character_weights=character.reward_joint_weights)
 
     def __call__(
         self, sim: CharacterState, ref: CharacterState, sim_ground_height: torch.Tensor | float = 0.0
