@@ -3,9 +3,11 @@
 defaults:
   - base_config
   - _self_
-  - character: humanoid
   - skill: walk
   - reward: paper
+  # after reward: an option's defaults list overrides only groups listed before it, so a character may pick its reward
+  # (`- override /reward@_global_.reward: <option>` in conf/character/<name>.yaml; reward= on the command line wins)
+  - character: humanoid
   - terrain: flat  # the plane; stairs | gaps | mixed | beam: strips of obstacles (mimic/envs/terrain.py)
   - task: none  # after reward: a task may set reward options (conf/task/heading.yaml)
   - algo: ppo

@@ -1,6 +1,7 @@
 """Hydra config: composition, typed schema (typos rejected), and the train.py entry point with a multirun."""
 
 import dataclasses
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -11,7 +12,7 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException
-from omegaconf import MISSING, OmegaConf
+from omegaconf import MISSING, OmegaConf, open_dict
 from omegaconf.errors import ConfigKeyError, ValidationError
 
 import mimic.config  # noqa: F401  (registers base_config)
@@ -169,6 +170,32 @@ def test_every_character_builds_the_imitation_reward_of_every_reward_option():
         torch.testing.assert_close(total, torch.ones(2))
         built += 1
     assert built == len(choices) and uniform >= {"atlas", "trex", "dragon"}
+
+
+def test_a_character_may_pick_the_reward_option(tmp_path, monkeypatch):
+    """A character's defaults list may choose the reward (conf/config.yaml lists character after reward for it); the
+    command line's reward= still wins, and the character loads from its file as before."""
+    conf = tmp_path / "conf"
+    shutil.copytree(CONF_DIR, conf)
+    trex = conf / "character" / "trex.yaml"
+    trex.write_text("defaults:\n  - override /reward@_global_.reward: deepmimic_release\n  - _self_\n\n"
+                    + trex.read_text())
+
+    def reward_of(*overrides):
+        with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
+            cfg = compose("config", overrides=list(overrides), return_hydra_config=True)
+        choice = cfg.hydra.runtime.choices.reward
+        with open_dict(cfg):
+            del cfg["hydra"]
+        validate_config(cfg)
+        return choice, cfg.reward.joint_weights_from
+
+    assert reward_of() == ("paper", None)
+    assert reward_of("character=trex") == ("deepmimic_release", "character")
+    assert reward_of("character=trex", "reward=paper") == reward_of("reward=paper", "character=trex") == (
+        "paper", None)
+    monkeypatch.setattr("mimic.envs.character.CHARACTER_CONF_DIR", conf / "character")
+    assert load_character("trex").name == "trex"
 
 
 @pytest.mark.slow
