@@ -257,8 +257,7 @@ def evaluate_run(run_dir: Path, device: str, episodes: int) -> dict:
 
 def evaluate_yardsticks(run_dir: Path, saved: Mapping, device: str, episodes: int) -> dict[str, dict | str]:
     """Yardstick name -> the newest checkpoint's evaluation under it (one env build each; ``saved``: the run's
-    saved config), or why it could not be scored (a yardstick that does not fit the character: the release's
-    joint weights are the humanoid's)."""
+    saved config), or why it could not be scored (a yardstick that does not fit the character)."""
     results: dict[str, dict | str] = {}
     policy = None
     for reward in YARDSTICKS:
@@ -397,7 +396,7 @@ def report_header(args, runs: int) -> list[str]:
         "than the checkpoint; without one: the newest checkpoint evaluated so). Release terms: the mean per step of each term of the `deepmimic_release` "
         f"evaluation, {' / '.join(RELEASE_TERMS)}. Best eval NR and samples to the paper's NR: the evaluations in "
         "training. Paper: Table 2 (benchmarks/paper_table2.yaml), the humanoid's pure imitation only. "
-        "'-' under a reward: it does not fit the character (the release's joint weights are the humanoid's).")
+        "'-' under a reward: it does not fit the character.")
     return [text, ""]
 
 

@@ -109,8 +109,8 @@ def test_report_leaves_the_papers_cells_empty_for_another_character(table):
     for column in ("paper NR", "paper samples", "samples to the paper's NR"):
         assert dragon[column] == "-"
     assert NR_CELL.match(dragon["NR, paper"])
-    # The release's joint weights name the humanoid's joints: that yardstick does not fit the dragon.
-    assert dragon["NR, deepmimic_release"] == "-"
+    # The released reward takes its joint weights from the character: that yardstick fits the dragon too.
+    assert NR_CELL.match(dragon["NR, deepmimic_release"])
 
 
 def test_own_reward_nr_is_the_last_evaluation_else_the_checkpoint_evaluated(bench, monkeypatch):
