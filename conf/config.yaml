@@ -4,7 +4,7 @@ defaults:
   - base_config
   - _self_
   - skill: walk
-  - reward: paper
+  - reward: deepmimic_release  # the reward Table 2 was measured with (benchmarks/RECIPE.md); reward=paper: eq. 5-9
   # after reward: an option's defaults list overrides only groups listed before it, so a character may pick its reward
   # (`- override /reward@_global_.reward: <option>` in conf/character/<name>.yaml; reward= on the command line wins)
   - character: humanoid

@@ -43,7 +43,8 @@ def test_yardstick_of_the_runs_own_reward_changes_only_the_root_sync(bench):
     assert scored == own
 
 
-@pytest.mark.parametrize("overrides, name", [((), "paper"), (("task=heading",), "paper"),
+@pytest.mark.parametrize("overrides, name", [((), "deepmimic_release"), (("task=heading",), "paper"),
+                                             (("reward=paper",), "paper"),
                                              (("reward=deepmimic_release",), "deepmimic_release"),
                                              (("reward.terms.pose.weight=0.3",), "custom")])
 def test_trained_reward_names_the_reward_file(bench, overrides, name):

@@ -178,8 +178,7 @@ def test_a_character_may_pick_the_reward_option(tmp_path, monkeypatch):
     conf = tmp_path / "conf"
     shutil.copytree(CONF_DIR, conf)
     trex = conf / "character" / "trex.yaml"
-    trex.write_text("defaults:\n  - override /reward@_global_.reward: deepmimic_release\n  - _self_\n\n"
-                    + trex.read_text())
+    trex.write_text("defaults:\n  - override /reward@_global_.reward: paper\n  - _self_\n\n" + trex.read_text())
 
     def reward_of(*overrides):
         with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
@@ -190,10 +189,10 @@ def test_a_character_may_pick_the_reward_option(tmp_path, monkeypatch):
         validate_config(cfg)
         return choice, cfg.reward.joint_weights_from
 
-    assert reward_of() == ("paper", None)
-    assert reward_of("character=trex") == ("deepmimic_release", "character")
-    assert reward_of("character=trex", "reward=paper") == reward_of("reward=paper", "character=trex") == (
-        "paper", None)
+    assert reward_of() == ("deepmimic_release", "character")
+    assert reward_of("character=trex") == ("paper", None)
+    assert reward_of("character=trex", "reward=deepmimic_release") == reward_of(
+        "reward=deepmimic_release", "character=trex") == ("deepmimic_release", "character")
     monkeypatch.setattr("mimic.envs.character.CHARACTER_CONF_DIR", conf / "character")
     assert load_character("trex").name == "trex"
 

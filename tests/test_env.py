@@ -44,7 +44,7 @@ def test_reward_is_one_at_the_reference(env4):
         ref = env.library.sample(env.clip_ids, times)
         env.sim.reset_envs(torch.arange(4), ref.joint_q, ref.joint_qd)
         total, terms = env.imitation_reward(env.sim.get_state(), ref)
-        assert set(terms) == {"pose", "velocity", "end_effector", "com"}
+        assert set(terms) == {"pose", "velocity", "end_effector", "root", "com"}
         for name, r in terms.items():
             assert float(r.min()) >= 0.99, (name, r)
         assert float(total.min()) >= 0.99
@@ -60,7 +60,7 @@ def test_step_reports_every_reward_term(env4):
         td["action"] = torch.zeros(4, 36)  # the residual policy's "play the reference"
         out = env.step(td)["next"]
         total, terms = env.imitation_reward(env.sim.get_state(), ref)
-        assert set(out["reward_terms"].keys()) == {"pose", "velocity", "end_effector", "com", "imitation"}
+        assert set(out["reward_terms"].keys()) == {"pose", "velocity", "end_effector", "root", "com", "imitation"}
         for name, value in {**terms, "imitation": total}.items():
             torch.testing.assert_close(out["reward_terms", name].view(-1), value)
         torch.testing.assert_close(out["reward"].view(-1), total)

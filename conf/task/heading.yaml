@@ -1,6 +1,9 @@
 # @package _global_
 defaults:
   - /schema/task/heading@task  # the schema of this task's keys (mimic.config.HeadingTaskCfg)
+  # the paper's reward: the released one compares the root's world position and heading, which this task moves
+  # off the clip's own path (its end effectors and COM in the heading frame: reward: below)
+  - override /reward: paper
   - _self_
 
 # Target heading (DeepMimic sec. 9): follow a ground direction d* at speed v* while imitating the clip.

@@ -1,6 +1,9 @@
 # @package _global_
 defaults:
   - /schema/task/skill_selector@task  # the schema of this task's keys (mimic.config.SkillSelectorTaskCfg)
+  # the paper's reward: the released one compares the root's world position and heading, which this task moves
+  # off the clip's own path (its end effectors and COM in the heading frame: reward: below)
+  - override /reward: paper
   - _self_
 
 # Skill selector (DeepMimic sec. 8): one policy performs the skill a one-hot goal requests; the env switches the

@@ -1,6 +1,9 @@
 # @package _global_
 defaults:
   - /schema/task/traverse@task  # the schema of this task's keys (mimic.config.TraverseTaskCfg)
+  # the paper's reward: the released one compares the root's world position and heading, which this task moves
+  # off the clip's own path (its end effectors and COM in the heading frame: reward: below)
+  - override /reward: paper
   - _self_
 
 # Terrain traversal (DeepMimic sec. 9): the target heading task with d* along the terrain's path (+x along the
