@@ -15,10 +15,10 @@ from mimic.motion.skeleton import BALL, FREE, HINGE, Skeleton
 from mimic.render import (
     BACKENDS,
     CHARACTER_RGBA,
+    MujocoPainter,
     MujocoScene,
     RenderBackendUnavailable,
     TrackingCamera,
-    _MujocoPainter,
     character_height,
     render_frames,
     render_video,
@@ -39,7 +39,7 @@ def skeleton():
 def mujoco_backend():
     """Skip unless MuJoCo can open a headless GL context here."""
     try:
-        _MujocoPainter(HUMANOID, W, H, ghost=False).close()
+        MujocoPainter(HUMANOID, W, H, ghost=False).close()
     except RenderBackendUnavailable as exc:
         pytest.skip(f"mujoco backend cannot initialise here: {exc}")
     return "mujoco"
@@ -352,7 +352,7 @@ def test_auto_reports_the_backend_it_used(skeleton, tmp_path, capsys):
     assert result.backend in BACKENDS
     assert f"render backend: {result.backend}" in capsys.readouterr().out
     try:
-        _MujocoPainter(HUMANOID, W, H, ghost=False).close()
+        MujocoPainter(HUMANOID, W, H, ghost=False).close()
         expected = "mujoco"
     except RenderBackendUnavailable:
         expected = "matplotlib"
