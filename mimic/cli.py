@@ -1,5 +1,7 @@
-"""What the command-line scripts share: one-line errors instead of tracebacks, the run's log, no leftovers.
+"""What the command-line programs share: one-line errors instead of tracebacks, the run's log, no leftovers.
 
+* :func:`run_program` runs a program's body as its ``main`` does (``--debug`` taken out, user errors in one line,
+  an exit status).
 * :func:`one_line_errors` turns the errors a user can act on (``mimic.errors.UserError``: config values and
   keys, checkpoints, budgets, non-finite training; missing files; malformed clips) into one message on stderr and
   exit status 1, and Ctrl-C into a message and status 130. ``--debug`` (:func:`take_debug_flag`),
@@ -7,11 +9,8 @@
 * :func:`run_logging` sends the ``mimic`` loggers to the terminal and to the run's ``train.log``, and what Warp and
   MuJoCo say (``mimic.native``) to ``train.log`` only.
 * :func:`remove_empty_run_dir` deletes a run directory that a failed or empty invocation left with nothing in it.
-* :func:`script_main` loads another script's ``main`` (a benchmark writes its videos with ``scripts/replay.py``).
-* :func:`key_value_arguments` reads a script's ``key=value`` arguments; :func:`run_arguments` those of a script that
-  plays a run (export, view).
 
-Only the standard library is imported here, so a script can install these before torch loads.
+Only the standard library is imported here, so a program can install these before torch loads.
 """
 
 from __future__ import annotations
@@ -22,6 +21,7 @@ import os
 import shutil
 import sys
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 from mimic.errors import UserError
@@ -46,24 +46,6 @@ def take_debug_flag(argv: list[str]) -> list[str]:
     return argv
 
 
-def key_value_arguments(argv: list[str], keys, usage: str) -> dict[str, str]:
-    """``key=value`` arguments as a dict; an unknown or malformed one -> ``SystemExit`` with it and ``usage``."""
-    pairs = [item.partition("=") for item in argv]
-    unknown = [key + sep + value for key, sep, value in pairs if not sep or key not in keys]
-    if unknown:
-        raise SystemExit(f"unknown argument {unknown[0]!r}\nusage:\n{usage}")
-    return {key: value for key, _, value in pairs}
-
-
-def run_arguments(argv: list[str], keys, usage: str, script: str) -> dict[str, str]:
-    """:func:`key_value_arguments` of a script that plays a run (``run=<dir>``, ``checkpoint=<file>`` or
-    ``policy=`` a shipped policy's name required); neither source -> ``SystemExit`` with the message and ``usage``."""
-    args = key_value_arguments(argv, keys, usage)
-    if not ({"run", "checkpoint", "policy"} & args.keys()):
-        raise SystemExit(f"{script} needs run=<dir>, checkpoint=<file> or policy=<character/skill>\nusage:\n{usage}")
-    return args
-
-
 def _user_error_types() -> tuple[type, ...]:
     types: list[type] = [UserError, FileNotFoundError, NotADirectoryError, IsADirectoryError, PermissionError]
     clip = sys.modules.get("mimic.motion.clip")
@@ -78,6 +60,16 @@ def report(message: str) -> None:
         log.error(message)
     else:
         print(message, file=sys.stderr, flush=True)
+
+
+def run_program(body: Callable[[list[str]], object], argv: list[str] | None = None) -> int:
+    """``body(argv)`` as a program's ``main`` runs it: ``argv`` (None: the command line) without ``--debug``, user
+    errors as one message and exit status 1 (:func:`one_line_errors`). The exit status is what ``body`` returns
+    when that is an int, else 0."""
+    argv = take_debug_flag(list(sys.argv[1:] if argv is None else argv))
+    with one_line_errors():
+        status = body(argv)
+    return status if isinstance(status, int) and not isinstance(status, bool) else 0
 
 
 @contextlib.contextmanager

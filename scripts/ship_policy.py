@@ -8,36 +8,7 @@ Afterwards ``python scripts/replay.py policy=humanoid/backflip`` plays it, and t
 that it stays up.
 """
 
-from __future__ import annotations
-
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from mimic.cli import key_value_arguments, one_line_errors, take_debug_flag  # noqa: E402
-
-USAGE = __doc__.split("\n\n")[1]
-
-
-def main(argv: list[str] | None = None) -> Path:
-    from mimic.algos.checkpoint import atomic_write_bytes, slim_checkpoint_bytes
-    from mimic.algos.policy_io import SHIPPED_POLICIES, load_run_state
-
-    args = key_value_arguments(sys.argv[1:] if argv is None else argv, {"run", "checkpoint", "name"}, USAGE)
-    if "name" not in args or not ({"run", "checkpoint"} & set(args)):
-        raise SystemExit(f"usage:\n{USAGE}")
-    name = args["name"]
-    if name.count("/") != 1 or not all(part.replace("_", "").isalnum() for part in name.split("/")):
-        raise SystemExit(f"name={name}: expected character/skill (letters, digits, '_')")
-    source, state = load_run_state(args.get("checkpoint") or args["run"])
-    out = atomic_write_bytes(slim_checkpoint_bytes(state), SHIPPED_POLICIES / f"{name}.pt")
-    print(f"shipped {source} (iteration {state['iteration']}, {state['samples']} samples) as {name}: {out} "
-          f"({out.stat().st_size / 2**20:.1f} MiB)")
-    return out
-
+from mimic.commands.ship_policy import main
 
 if __name__ == "__main__":
-    sys.argv = take_debug_flag(sys.argv)
-    with one_line_errors():
-        main()
+    raise SystemExit(main())

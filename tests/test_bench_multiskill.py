@@ -6,7 +6,7 @@ import math
 import pytest
 import torch
 
-from mimic.cli import script_main
+from mimic.commands.replay import replay
 from tests.test_composite import save_tiny_run
 
 
@@ -76,6 +76,6 @@ def test_composite_report(runs, capsys):
 
 def test_replay_writes_the_requested_skill_on_screen(runs, tmp_path):
     out = tmp_path / "selector.mp4"
-    result = script_main("replay")([f"run={runs / 'selector'}", f"out={out}", "seconds=0.3", "switch_every=0.1",
-                                    "backend=matplotlib"])
+    result = replay([f"run={runs / 'selector'}", f"out={out}", "seconds=0.3", "switch_every=0.1",
+                     "backend=matplotlib"])
     assert out.is_file() and result["frames"] == result["episode_length"] + 1

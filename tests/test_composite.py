@@ -20,7 +20,7 @@ from mimic.algos.composite import (
     read_expert,
 )
 from mimic.algos.recovery import CompositeRollout, acting_shares, recovery_outcome
-from mimic.cli import script_main
+from mimic.commands.replay import replay
 from mimic.composite_runner import build_composite, play_composite
 from mimic.config import compose_config
 from mimic.envs.expert_references import ExpertReferences, ExpertView, advance_clocks
@@ -218,8 +218,8 @@ def test_composite_rollout_mix_and_replay(experts_root, tmp_path):
     finally:
         env.close()
     out = tmp_path / "composite.mp4"
-    result = script_main("replay")([f"composite={experts_root / 'walk_getup.yaml'}", f"out={out}", "seconds=0.2",
-                                    "push=2", "push_at=0.1", "backend=matplotlib"])
+    result = replay([f"composite={experts_root / 'walk_getup.yaml'}", f"out={out}", "seconds=0.2",
+                     "push=2", "push_at=0.1", "backend=matplotlib"])
     assert out.is_file() and result["frames"] == 7 and set(result["acting_share"]) == {"walk", "getup_faceup"}
 
 

@@ -3,7 +3,6 @@ PyTorch policy's actions on observations recorded from the env, normaliser clipp
 beside the model covers the observation and the action and labels them right; a bfloat16 run exports a float32
 model; user errors are one line."""
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -19,6 +18,7 @@ from mimic import PROJECT_ROOT
 from mimic.algos.checkpoint import CheckpointError, load_latest, save_checkpoint
 from mimic.algos.networks import actor_normalizer
 from mimic.algos.policy_io import load_policy, saved_config
+from mimic.commands.export import export
 from mimic.envs.factory import make_env
 from tests.tiny_run import write_run
 
@@ -31,13 +31,6 @@ RUN = ["env.num_envs=2", "train.steps_per_env=8", "train.max_iterations=1", "tra
 TOLERANCE = 1e-5  # issue 20: onnxruntime within 1e-5 of PyTorch
 
 
-def export_script():
-    spec = importlib.util.spec_from_file_location("export_script", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     """A run directory as scripts/train.py writes it (Trainer on make_env of the composed config)."""
@@ -46,7 +39,7 @@ def run(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def exported(run):
-    return export_script().main([f"run={run}", f"out={run / 'deploy' / 'walk.onnx'}"])
+    return export([f"run={run}", f"out={run / 'deploy' / 'walk.onnx'}"])
 
 
 @pytest.fixture(scope="module")
@@ -146,7 +139,7 @@ def test_bf16_run_exports_a_float32_model(run, exported, recorded, tmp_path):
     _, state = load_latest(run)
     state["config"]["algo"]["hidden_precision"] = "bfloat16"
     save_checkpoint(tmp_path / "bf16_run", state)
-    result = export_script().main([f"run={tmp_path / 'bf16_run'}"])
+    result = export([f"run={tmp_path / 'bf16_run'}"])
     model = onnx.load(str(result["path"]))
     assert {t.data_type for t in model.graph.initializer} == {onnx.TensorProto.FLOAT}
     assert "Cast" not in {n.op_type for n in model.graph.node}
@@ -168,10 +161,9 @@ def test_user_errors_are_one_line(tmp_path):
                          text=True, timeout=120)
     assert out.returncode == 1 and out.stderr.strip() == f"error: no run directory or checkpoint at " \
                                                          f"{tmp_path / 'missing'}"
-    script = export_script()
     with pytest.raises(SystemExit, match="unknown argument 'outt=x.onnx'"):
-        script.main([f"run={tmp_path}", "outt=x.onnx"])
+        export([f"run={tmp_path}", "outt=x.onnx"])
     with pytest.raises(SystemExit, match="needs run=<dir>"):
-        script.main([])
+        export([])
     with pytest.raises(CheckpointError, match="no checkpoint found"):
-        script.main([f"run={tmp_path}"])
+        export([f"run={tmp_path}"])

@@ -204,12 +204,11 @@ def target_pixels(img: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("task, overrides, pixels", [("heading", ["task=heading"], direction_pixels),
                                                      ("strike", ["task=strike", "skill=spinkick"], target_pixels)])
 def test_replay_draws_the_goal(task, overrides, pixels, tmp_path, monkeypatch):
-    from mimic.cli import script_main
+    from mimic.commands.replay import replay
     from mimic.envs.mimic_env import MimicEnv
     from tests.tiny_run import write_run
 
     run = write_run(tmp_path / task, *TINY, *overrides, train=True)
-    replay = script_main("replay")
     args = [f"run={run}", "seconds=0.3", "backend=matplotlib"]
     shown = replay([*args, f"out={tmp_path / 'goal.mp4'}"])
     monkeypatch.setattr(MimicEnv, "goal_markers", lambda self, env_id=0: [])

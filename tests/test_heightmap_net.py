@@ -5,7 +5,6 @@ policy, export it to ONNX)."""
 from __future__ import annotations
 
 import functools
-import importlib.util
 import json
 
 import pytest
@@ -13,7 +12,6 @@ import torch
 from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from mimic import PROJECT_ROOT
 from mimic.algos.encoders import HeightmapEncoder, HeightmapInput, HeightmapNet, heightmap_input
 from mimic.algos.networks import actor_normalizer, build_actor_critic
 from mimic.config import compose_config
@@ -125,10 +123,9 @@ def test_a_terrain_run_trains_reloads_and_exports(tmp_path):
         td = env.rollout(6, policy.actor, break_when_any_done=False)
     env.close()
     obs, actions = td["observation"].reshape(-1, td["observation"].shape[-1]), td["action"].reshape(12, -1)
-    spec = importlib.util.spec_from_file_location("export_script", PROJECT_ROOT / "scripts" / "export.py")
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
-    exported = script.main([f"run={run_dir}", f"out={tmp_path / 'gaps.onnx'}"])
+    from mimic.commands.export import export
+
+    exported = export([f"run={run_dir}", f"out={tmp_path / 'gaps.onnx'}"])
     import onnxruntime
     session = onnxruntime.InferenceSession(str(exported["path"]), providers=["CPUExecutionProvider"])
     onnx_actions = torch.from_numpy(session.run(["action"], {"observation": obs.numpy()})[0])

@@ -38,20 +38,12 @@ def test_an_unknown_policy_name_lists_the_shipped_ones():
 def test_a_run_shipped_as_a_policy_replays_by_name(tmp_path, monkeypatch):
     """ship_policy.py slims a run into the shipped-policy folder; replay.py policy=<name> plays it."""
     import functools
-    import importlib.util
-    from pathlib import Path
 
     import mimic.algos.policy_io as policy_io
     from mimic.algos.trainer import Trainer
+    from mimic.commands.replay import replay
+    from mimic.commands.ship_policy import ship
     from mimic.config import compose_config
-
-    scripts = Path(__file__).resolve().parents[1] / "scripts"
-
-    def script(name):
-        spec = importlib.util.spec_from_file_location(name, scripts / f"{name}.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        return module
 
     cfg = compose_config("env.num_envs=2", "algo.actor_hidden=[16,16]", "algo.critic_hidden=[16,16]",
                          "train.max_iterations=1", "train.steps_per_env=4", "train.eval_every=0",
@@ -60,9 +52,9 @@ def test_a_run_shipped_as_a_policy_replays_by_name(tmp_path, monkeypatch):
     trainer.run()
     trainer.close()
     monkeypatch.setattr(policy_io, "SHIPPED_POLICIES", tmp_path / "policies")
-    shipped = script("ship_policy").main([f"run={tmp_path / 'run'}", "name=humanoid/tiny_walk"])
+    shipped = ship([f"run={tmp_path / 'run'}", "name=humanoid/tiny_walk"])
     assert shipped == tmp_path / "policies" / "humanoid" / "tiny_walk.pt"
     assert policy_io.shipped_policies() == ["humanoid/tiny_walk"]
-    result = script("replay").main(["policy=humanoid/tiny_walk", "seconds=0.3", "backend=matplotlib",
-                                    f"out={tmp_path / 'r.mp4'}"])
+    result = replay(["policy=humanoid/tiny_walk", "seconds=0.3", "backend=matplotlib",
+                     f"out={tmp_path / 'r.mp4'}"])
     assert result["frames"] == result["episode_length"] + 1 and (tmp_path / "r.mp4").stat().st_size > 0

@@ -3,7 +3,6 @@ ends at the evaluation's NR, restart and clip selection start the chosen clip fr
 keeps to the policy rate times the speed and stops while paused, the figures are the MJCF's geoms posed by forward
 kinematics, and the served page's scene and controls follow the playback."""
 
-import importlib.util
 import math
 import time
 
@@ -13,8 +12,8 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from mimic import PROJECT_ROOT
 from mimic.algos.evaluate import evaluate, normalized_return
+from mimic.commands import view as view_program
 from mimic.render import GHOST_OFFSET
 from mimic.trained_run import load_trained_run
 from mimic.viewer.geometry import CharacterPoser, geom_mesh
@@ -23,20 +22,12 @@ from mimic.viewer.playback import Playback
 from mimic.viewer.stepping import SteppingLoop, checked_speed, step_interval
 from tests.tiny_run import write_run
 
-SCRIPT = PROJECT_ROOT / "scripts" / "view.py"
 CLIPS = ("walk", "run")
 # Untrained networks of the default humanoid walk on two clips (the viewer's menu needs more than one); a non-zero
 # last actor layer makes the policy's actions its own rather than the reference's.
 RUN = ["env.num_envs=2", "algo.actor_hidden=[32]", "algo.critic_hidden=[16]", "algo.actor_out_init=0.3",
        "algo.hidden_precision=float32", f"skill.clips=[{','.join(CLIPS)}]"]
 HORIZON_S = 1.0  # episode length of the looping clips here: 30 steps
-
-
-def view_script():
-    spec = importlib.util.spec_from_file_location("view_script", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def short_episodes(cfg):
@@ -245,7 +236,7 @@ def test_status_text_names_the_last_episode(loaded):
 
 
 def test_the_script_turns_bad_arguments_into_one_line(run, tmp_path, capsys):
-    script = view_script()
+    script = view_program
     for argv, message in ((["speed=2"], "needs run=<dir>"), ([f"run={run}", "colour=red"], "unknown argument"),
                           ([f"run={run}", "port=http"], "TCP port"), ([f"run={run}", "speed=0"], "positive"),
                           ([f"run={run}", "seconds=x"], "positive"), ([f"run={run}", "speed=inf"], "positive")):
