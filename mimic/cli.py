@@ -192,15 +192,3 @@ def remove_empty_run_dir(run_dir: str | os.PathLike | None, empty_parents: int =
             break
         parent = parent.parent
     return not path.exists()
-
-
-def script_main(name: str):
-    """The ``main`` function of ``scripts/<name>.py`` (scripts/ is not a package)."""
-    import importlib.util
-
-    from mimic import PROJECT_ROOT
-
-    spec = importlib.util.spec_from_file_location(f"mimic_script_{name}", PROJECT_ROOT / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.main

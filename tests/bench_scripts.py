@@ -1,26 +1,13 @@
-"""The bench scripts as modules (scripts/ is not a package) and tiny run directories for their tests."""
+"""Tiny run directories for the tests of the bench programs (mimic/commands/bench_*.py, mimic/bench/)."""
 
-import importlib.util
-import sys
 from pathlib import Path
 
-from mimic import PROJECT_ROOT
 from tests.tiny_run import write_run
 
 # Untrained networks of 16 units, 2 envs, one checkpoint; evaluation horizons the tests set per run.
 TINY = ["env.num_envs=2", "train.steps_per_env=4", "train.eval_every=0", "train.log_every=0",
         "algo.actor_hidden=[16]", "algo.critic_hidden=[16]", "algo.hidden_precision=float32"]
 METRICS = "iteration,samples,wall_s,samples_per_s,eval_nr,eval_episode_length\n1,100,60,10,,\n2,200,120,10,{nr},{length}\n"
-
-
-def bench_script(name: str):
-    """scripts/<name>.py as a module, registered under its own name (its dataclasses look their module up, and
-    bench_terrain.py imports bench_skills by that name)."""
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, PROJECT_ROOT / "scripts" / f"{name}.py")
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
 
 
 def tiny_run(run_dir: Path, *overrides: str, nr: float = 0.5, length: int = 7) -> Path:

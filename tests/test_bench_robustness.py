@@ -11,7 +11,7 @@ import torch
 
 from mimic.algos.checkpoint import CheckpointError
 from mimic.algos.robustness import Job, force_levels, largest_survived, next_round, trial_start_steps
-from mimic.cli import script_main
+from mimic.commands.bench_robustness import measure
 from mimic.errors import ConfigError
 from tests.tiny_run import write_run
 
@@ -29,7 +29,7 @@ def run(tmp_path_factory):
 
 
 def bench():
-    return script_main("bench_robustness")
+    return measure
 
 
 def test_levels_rounds_and_the_largest_force_survived():

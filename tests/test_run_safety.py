@@ -115,16 +115,8 @@ def test_resume_refuses_unsafe_changes_naming_key_and_the_runs_value():
 
 
 def test_bench_skills_resume_command_is_accepted():
-    """scripts/bench_skills.py resumes with the overrides of the first start plus resume= and its budget."""
-    import importlib.util
-
-    spec_ = importlib.util.spec_from_file_location("bench_skills", PROJECT_ROOT / "scripts" / "bench_skills.py")
-    bench = importlib.util.module_from_spec(spec_)
-    sys.modules["bench_skills"] = bench  # dataclasses look their module up
-    try:
-        spec_.loader.exec_module(bench)
-    finally:
-        del sys.modules["bench_skills"]
+    """bench_skills train resumes with the overrides of the first start plus resume= and its budget."""
+    from mimic.bench import launch as bench
 
     class Args:
         device, checkpoint_every, seed, num_envs = "cpu", 50, 0, 32
