@@ -10,69 +10,7 @@ length and reward per step of the episodes that ended within ``--steps`` steps o
 than the window are not counted, so keep it several times the printed lengths).
 """
 
-from __future__ import annotations
-
-import argparse
-import statistics
-import sys
-from pathlib import Path
-
-import torch
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-
-from mimic.config import compose_config  # noqa: E402
-from mimic.envs.factory import make_env  # noqa: E402
-
-
-def run(env, policy: str, std: float, steps: int, seed: int) -> tuple[int, float, float]:
-    gen = torch.Generator(device=env.device).manual_seed(seed)
-    env.set_seed(seed)
-    n = env.batch_size[0]
-    td = env.reset()
-    length = torch.zeros(n, device=env.device)
-    reward_sum = torch.zeros(n, device=env.device)
-    lengths, rewards = [], []
-    for _ in range(steps):
-        action = (env.reference_action(env.motion_time + env.policy_dt) if policy == "reference"
-                  else env.action_spec.zero())
-        td["action"] = action + std * torch.randn(action.shape, generator=gen, device=env.device)
-        td, td_next = env.step_and_maybe_reset(td)
-        step = td["next"]
-        length += 1
-        reward_sum += step["reward"].view(-1)
-        done = step["done"].view(-1)
-        lengths += length[done].tolist()
-        rewards += (reward_sum[done] / length[done]).tolist()
-        length[done] = 0
-        reward_sum[done] = 0
-        td = td_next
-    if not lengths:
-        return 0, float("nan"), float("nan")
-    return len(lengths), statistics.mean(lengths), statistics.mean(rewards)
-
-
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--std", type=float, nargs="+", default=[0.0, 0.03, 0.05, 0.1])
-    parser.add_argument("--steps", type=int, default=200, help="policy steps per env")
-    parser.add_argument("--num-envs", type=int, default=64)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. character=trex skill=walk")
-    args = parser.parse_args()
-    # The policies below are absolute actions (PD targets), so the residual action is off.
-    cfg = compose_config(*args.overrides, "env.residual_action=false")
-    env = make_env(cfg, num_envs=args.num_envs)
-    print(f"{cfg.character.name} {cfg.skill.name}: {args.num_envs} envs x {args.steps} steps, "
-          f"RSI {cfg.env.rsi}, ET {cfg.env.et}")
-    for policy in ("zero", "reference"):
-        for std in args.std:
-            episodes, length, reward = run(env, policy, std, args.steps, args.seed)
-            print(f"{policy:9s} std {std:4.2f}: {episodes:5d} episodes, mean length {length:6.1f} steps, "
-                  f"reward/step {reward:.3f}", flush=True)
-    env.close()
-
+from mimic.commands.bench_open_loop import main
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

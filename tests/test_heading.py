@@ -2,7 +2,6 @@
 determinism, partial resets), metrics, and the task inside a real MimicEnv built from ``task=heading``."""
 
 import math
-from pathlib import Path
 
 import pytest
 import torch
@@ -346,9 +345,9 @@ def test_env_resume_state_carries_the_task_goals(heading_env):
 def test_goal_response_probe_walks_a_heading_run(tmp_path):
     """scripts/probe_heading.py --run: per fixed d* offset, the direction walked, from a (here untrained) run."""
     import functools
-    import importlib.util
 
     from mimic.algos.trainer import Trainer
+    from mimic.commands import probe_heading as probe
     from mimic.config import compose_config
     from mimic.envs.factory import make_env
 
@@ -358,10 +357,6 @@ def test_goal_response_probe_walks_a_heading_run(tmp_path):
     trainer = Trainer(cfg, functools.partial(make_env, cfg), run_dir=tmp_path / "run", progress=False)
     trainer.run()
     trainer.close()
-    path = Path(__file__).resolve().parents[1] / "scripts" / "probe_heading.py"
-    spec = importlib.util.spec_from_file_location("probe_heading", path)
-    probe = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(probe)
     rows = probe.goal_response(str(tmp_path / "run"), [0.0, 45.0], seconds=2.5, trials=2)
     assert [r["offset"] for r in rows] == [0.0, 45.0]
     for row in rows:

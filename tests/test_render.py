@@ -363,14 +363,10 @@ def test_auto_reports_the_backend_it_used(skeleton, tmp_path, capsys):
 
 
 def test_render_clip_replays_the_walk_with_cycles_carried_forward(tmp_path, capsys, monkeypatch):
-    import importlib.util
     import sys
 
-    from mimic import PROJECT_ROOT
+    from mimic.commands import render_clip as script
 
-    spec = importlib.util.spec_from_file_location("render_clip", PROJECT_ROOT / "scripts" / "render_clip.py")
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
     character, joint_q = script.clip_joint_q("humanoid", None, "walk", seconds=3.0, fps=30)
     assert joint_q.shape == (90, character.num_coords)
     # The walk clip lasts ~1.3 s: past it the root keeps going instead of jumping back to the start.

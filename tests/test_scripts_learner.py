@@ -1,17 +1,12 @@
 """scripts/plot.py on a run, a sweep directory, a folder of runs as bench_skills.py packs them, and chosen runs."""
 
-import importlib.util
-
 import pytest
 
-from mimic import PROJECT_ROOT
+from mimic.commands import plot as plot_program
 
 
 def load_plot():
-    spec = importlib.util.spec_from_file_location("plot_script", PROJECT_ROOT / "scripts" / "plot.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return plot_program
 
 
 def write_run(path, nr_scale, overrides=None):
@@ -51,7 +46,7 @@ def plotted_lines(plot, monkeypatch) -> dict[str, list]:
             drawn[ax.get_title()] = [(line.get_label(), list(line.get_xdata()), list(line.get_ydata()))
                                      for line in ax.get_lines()]
 
-    monkeypatch.setattr(plot.plt.Figure, "savefig", record)
+    monkeypatch.setattr(plot.Figure, "savefig", record)
     return drawn
 
 

@@ -424,15 +424,10 @@ def test_worlds_graph_replay_equals_eager_steps():
 
 
 def test_bare_stepping_steps_mujoco_alone():
-    """scripts/bare_stepping.py (the benchmarks' ceiling) advances every shard's MuJoCo time and nothing of mimic:
+    """mimic.bench.bare_stepping (the benchmarks' ceiling) advances every shard's MuJoCo time and nothing of mimic:
     the Newton state the env reads stays where it was."""
-    import importlib.util
+    from mimic.bench import bare_stepping as module
 
-    from mimic import PROJECT_ROOT
-
-    spec = importlib.util.spec_from_file_location("bare_stepping", PROJECT_ROOT / "scripts" / "bare_stepping.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
     sim = make(3, shard_size=2)
     before = sim.get_state().clone()
     rate, name = module.bare_stepping_rate(sim, 4)

@@ -1,7 +1,4 @@
-"""The ceiling a benchmark measures mimic against: the simulator's own physics model stepped bare.
-
-Imported by scripts/bench_env.py (run as ``python scripts/bench_env.py``, so this folder is on ``sys.path``).
-"""
+"""The ceiling a benchmark measures mimic against: the simulator's own physics model stepped bare."""
 
 from __future__ import annotations
 
