@@ -11,65 +11,7 @@ humanoid's DeepMimic columns, y-up) gets its clip through its ``clip_joints`` ma
 writer). The humanoid's throw keys are themselves written by scripts/design_throw_keys.py.
 """
 
-from __future__ import annotations
-
-import argparse
-import sys
-import time
-from pathlib import Path
-
-PROJECT_ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(PROJECT_ROOT))  # run as a plain script from anywhere: mimic is importable from the tree
-
-import torch  # noqa: E402
-
-from mimic.authoring import retarget  # noqa: E402
-from mimic.authoring.keyframes import CreatureModel, author_clip, load_keys, write_clip  # noqa: E402
-from mimic.envs.character import load_character  # noqa: E402
-from mimic.motion.clip import CLIP_LAYOUTS  # noqa: E402
-
-KEYS_DIR = PROJECT_ROOT / "assets" / "motions" / "keys"
-OUT_DIR = PROJECT_ROOT / "assets" / "motions"
-
-
-def author(keys_path: Path, out_dir: Path) -> Path:
-    keys = load_keys(keys_path)
-    character = load_character(keys.character)
-    model = CreatureModel.from_mjcf(character.mjcf_path)
-    layout = CLIP_LAYOUTS[character.clip_layout]
-    own_layout = layout.joint_names != model.joint_names or layout.up_axis != "z"
-    if own_layout and not character.clip_joint_map:
-        raise SystemExit(f"{keys.name}: clip layout '{character.clip_layout}' lists {layout.joint_names}, but "
-                         f"{character.mjcf_path} has the joints {model.joint_names} and no clip_joints map")
-    start = time.perf_counter()
-    clip = author_clip(keys, model)
-    path = out_dir / f"{keys.name}.txt"
-    if own_layout:
-        times = torch.arange(clip.joint_q.shape[0], dtype=torch.float64) / keys.fps
-        retarget.write_clip(retarget.clip_from_joint_q(clip.joint_q, model.skeleton, layout,
-                                                       retarget.clip_joint_bodies(character), times.numpy(),
-                                                       keys.loop, keys.name), layout, path)
-    else:
-        write_clip(path, clip, model)
-    length = f"{keys.cycle_s:g} s cycle at {keys.speed:g} m/s" if keys.loop else f"{keys.cycle_s:g} s, played once"
-    print(f"wrote {path}: {clip.joint_q.shape[0]} frames, {length}; stance feet within "
-          f"{100 * clip.max_stance_error:.2f} cm of their plants, lowest sole {100 * clip.min_sole_height:+.2f} cm "
-          f"({time.perf_counter() - start:.1f} s)")
-    return path
-
-
-def main() -> None:
-    available = sorted(p.stem for p in KEYS_DIR.glob("*.yaml"))
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("names", nargs="*", metavar="NAME", help=f"clips to write, of {available} (default: all)")
-    ap.add_argument("--out-dir", type=Path, default=OUT_DIR)
-    args = ap.parse_args()
-    unknown = sorted(set(args.names) - set(available))
-    if unknown:
-        ap.error(f"no keys for {unknown} in {KEYS_DIR}; available: {available}")
-    for name in args.names or available:
-        author(KEYS_DIR / f"{name}.yaml", args.out_dir)
-
+from mimic.commands.author_creature_clips import main
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

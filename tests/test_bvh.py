@@ -5,13 +5,11 @@ and the clip it writes as a skill's clip."""
 from __future__ import annotations
 
 import math
-import runpy
 
 import numpy as np
 import pytest
 import torch
 
-from mimic import PROJECT_ROOT
 from mimic.authoring.bvh import (
     BvhFormatError,
     BvhMotion,
@@ -32,6 +30,7 @@ from mimic.authoring.bvh_retarget import (
     source_skeleton,
 )
 from mimic.authoring.retarget import clip_joint_bodies, lowest_sole, sole_positions, write_clip
+from mimic.commands import import_bvh
 from mimic.envs.character import load_character
 from mimic.envs.factory import make_env
 from mimic.errors import ConfigError
@@ -50,7 +49,6 @@ SPINE_GAP = 0.05  # [m] Spine -> Spine1, Neck -> Neck1 -> Head: joints the human
 END_SITES = {"Head": [0.0, 0.0, 0.04], "LeftToeBase": [0.03, 0.0, 0.0], "RightToeBase": [0.03, 0.0, 0.0]}
 
 
-SCRIPT = runpy.run_path(str(PROJECT_ROOT / "scripts" / "import_bvh.py"), run_name="import_bvh")  # its globals
 
 
 @pytest.fixture(scope="module")
@@ -363,8 +361,7 @@ def test_the_script_reports_user_errors_in_one_line(walk_bvh, tmp_path, capsys):
              (["--bvh", str(walk_bvh[1]), "--out", "a.txt"], "--map")]
     for argv, says in cases:
         with pytest.raises(SystemExit) as info:
-            with SCRIPT["one_line_errors"]():
-                SCRIPT["main"](argv)
+            import_bvh.main(argv)
         message = (capsys.readouterr().err.strip() or str(info.value.code))
         assert info.value.code != 0 and "\n" not in message and message.startswith("error: ") and says in message
     assert not (tmp_path / "a.txt").exists()
@@ -376,7 +373,7 @@ def test_the_script_reports_user_errors_in_one_line(walk_bvh, tmp_path, capsys):
 
 @pytest.mark.parametrize("name", CHARACTERS)
 def test_the_imported_clip_builds_an_env_whose_library_samples_it(name, cmu_bvh, tmp_path, capsys):
-    out = SCRIPT["main"](["--bvh", str(cmu_bvh["walk"]), "--character", name, "--map", "cmu", "--loop",
+    out = import_bvh.import_clip(["--bvh", str(cmu_bvh["walk"]), "--character", name, "--map", "cmu", "--loop",
                        "--out", str(tmp_path / f"{name}_mocap.txt")])
     assert f"skill.clips=[{out}]" in capsys.readouterr().out
     env = make_env(compose_config(f"character={name}", f"skill.clips=['{out}']"), num_envs=2)

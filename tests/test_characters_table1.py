@@ -3,7 +3,6 @@ their configs, and scripts/make_creature_mjcf.py / mimic.authoring.mjcf_builder 
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import logging
 import math
@@ -21,6 +20,7 @@ import torch
 from omegaconf import OmegaConf
 
 from mimic import CONF_DIR, PROJECT_ROOT
+from mimic.commands import make_creature_mjcf as GEN
 from mimic.envs.character import load_character
 from mimic.envs.observations import mimic_observation_dim
 from mimic.motion.clip import CLIP_LAYOUTS, HUMANOID3D_LAYOUT, parse_clip
@@ -44,17 +44,6 @@ FEET = {
 }
 NAMES = list(TABLE1)
 GAIN_SCALE = {"atlas": 0.5, "trex": 1.0, "dragon": 1.0}  # kp, kd x this (scripts/make_creature_mjcf.py)
-
-
-def _generator():
-    spec = importlib.util.spec_from_file_location("make_creature_mjcf", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses resolve their module while the file executes
-    spec.loader.exec_module(module)
-    return module
-
-
-GEN = _generator()
 
 
 @pytest.fixture(scope="module", params=NAMES)

@@ -393,12 +393,8 @@ def test_two_link_ik_reaches_its_target_with_the_joint_toward_the_pole():
 
 
 def test_the_throw_keys_are_what_their_script_writes():
-    import importlib.util
+    from mimic.commands import design_throw_keys as module
 
-    spec = importlib.util.spec_from_file_location("design_throw_keys", ASSETS_DIR.parent / "scripts" /
-                                                  "design_throw_keys.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
     assert module.keys_yaml() == (KEYS_DIR / "humanoid_throw.yaml").read_text()
 
 

@@ -4,16 +4,14 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import math
-import sys
 
 import mujoco
 import numpy as np
 import pytest
 import torch
 
-from mimic import ASSETS_DIR, PROJECT_ROOT
+from mimic import ASSETS_DIR
 from mimic.authoring.retarget import (
     RetargetError,
     RetargetSettings,
@@ -33,6 +31,7 @@ from mimic.authoring.retarget import (
     scale_root_path,
     sole_positions,
 )
+from mimic.commands import retarget_clips as SCRIPT
 from mimic.envs.character import load_character
 from mimic.envs.factory import build_library, make_env
 from mimic.motion import rotations as rot
@@ -49,18 +48,6 @@ SKILLS = {"walk": "atlas_walk", "run": "atlas_run", "backflip": "atlas_backflip"
 HUMANOID_LEG = 0.421546 + 0.40987 + (0.0225 + 0.0275)
 ATLAS_LEG = 0.42 + 0.42 + (0.05 + 0.04)
 WALK_CYCLE_ADVANCE = 1.23859  # m, root x of the source walk's last frame minus its first
-
-
-def _script():
-    path = PROJECT_ROOT / "scripts" / "retarget_clips.py"
-    spec = importlib.util.spec_from_file_location("retarget_clips", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-SCRIPT = _script()
 
 
 @pytest.fixture(scope="module")

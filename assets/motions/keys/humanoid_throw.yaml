@@ -1,6 +1,7 @@
 # The humanoid's overarm throw, toward +x: written by scripts/design_throw_keys.py from hand and ankle
-# targets (edit the poses there, not these numbers). `python scripts/author_creature_clips.py
-# humanoid_throw` writes assets/motions/humanoid_throw.txt. Units as in mimic/authoring/keyframes.py:
+# targets (edit the poses in mimic/commands/design_throw_keys.py, not these numbers).
+# `python scripts/author_creature_clips.py humanoid_throw` writes assets/motions/humanoid_throw.txt.
+# Units as in mimic/authoring/keyframes.py:
 # degrees, rotation vectors relative to the rest pose; root offsets in metres.
 character: humanoid
 loop: false
