@@ -2,8 +2,9 @@
 
 Packages: ``mimic.motion`` (clips, skeletons, the motion library), ``mimic.envs`` (Newton simulation wrapped as
 a TorchRL ``EnvBase``), ``mimic.algos`` (PPO learner, checkpoints, evaluation), ``mimic.viewer`` (a trained policy
-played in the browser); ``mimic.authoring`` holds the offline tools that write clips and character MJCFs (nothing at
-run time imports it).
+played in the browser), ``mimic.bench`` (benchmark machinery) and ``mimic.commands`` (the command-line programs that
+scripts/ runs); ``mimic.authoring`` holds the offline tools that write clips and character MJCFs (nothing at run time
+imports it).
 """
 
 from pathlib import Path
