@@ -1,5 +1,5 @@
-# mimic entry config: which option of each group a run uses. Every other default is in the schema (mimic/config.py,
-# registered as `base_config`), which also says where each key's value comes from.
+# mimic entry config: which option of each group a run uses. Every other default is in the schema
+# (mimic/config/schema.py, registered as `base_config`), which also says where each key's value comes from.
 defaults:
   - base_config
   - _self_
@@ -17,7 +17,7 @@ hydra:
   job:
     chdir: false  # stay in the launch directory; the run directory comes from HydraConfig
   run:
-    # run_dir if set, else the resumed run's directory, else outputs/<date>/<time> (mimic/config.py)
+    # run_dir if set, else the resumed run's directory, else outputs/<date>/<time> (mimic/config/store.py)
     dir: ${mimic_run_dir:${run_dir},${resume},'outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}'}
   # .hydra/ records how a run was started: not rewritten by a resume or by a start refused on a run's directory
   output_subdir: ${mimic_hydra_subdir:${run_dir},${resume}}

@@ -130,8 +130,9 @@ def _train(cfg) -> float | None:
 def main() -> None:
     import hydra
 
-    import mimic.config  # noqa: F401  (registers the schema as base_config, and the run-directory resolvers)
+    from mimic.config import register_configs
 
+    register_configs()  # conf/config.yaml starts from base_config and names the run-directory resolvers
     hydra.main(version_base="1.3", config_path="../conf", config_name="config")(train)()
 
 

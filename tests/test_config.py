@@ -15,13 +15,15 @@ from hydra.errors import ConfigCompositionException
 from omegaconf import MISSING, OmegaConf, open_dict
 from omegaconf.errors import ConfigKeyError, ValidationError
 
-import mimic.config  # noqa: F401  (registers base_config)
+import mimic.config
 from mimic import CONF_DIR, PROJECT_ROOT
-from mimic.config import Estimator, validate_config
+from mimic.config import Estimator, register_configs, validate_config
 from mimic.envs.character import load_character
 from mimic.envs.rewards import ImitationReward
 from mimic.errors import ConfigError
 from tests.character_states import random_state
+
+register_configs()  # these tests call Hydra's compose themselves
 
 
 def compose_cfg(overrides=()):
@@ -66,6 +68,25 @@ def test_keys_added_with_plus_to_a_group_are_refused():
     with pytest.raises(ConfigError, match=r"unknown config key 'character.extra_gain'.*unknown config key "
                                           r"'task.goal_speed'"):
         validate_config(cfg)  # ... and the schema refuses them
+
+
+def test_importing_the_config_registers_nothing_until_asked():
+    """The schema is plain data: importing mimic.config leaves Hydra's ConfigStore and OmegaConf's resolvers as they
+    were; register_configs() fills both, and calling it again changes nothing."""
+    code = textwrap.dedent("""
+        from omegaconf import OmegaConf
+        import mimic.config
+        from hydra.core.config_store import ConfigStore
+        def registered():
+            return OmegaConf.has_resolver("mimic_run_dir"), "base_config.yaml" in ConfigStore.instance().list("")
+        assert registered() == (False, False), registered()
+        mimic.config.register_configs()
+        mimic.config.register_configs()
+        assert registered() == (True, True), registered()
+        assert ConfigStore.instance().list("schema/task") == sorted(f"{t}.yaml" for t in mimic.config.TASK_SCHEMAS)
+    """)
+    out = subprocess.run([sys.executable, "-c", code], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
 
 
 def test_group_yaml_with_wrong_algo_key_is_rejected(tmp_path):
@@ -231,17 +252,17 @@ def schema_default(key: str, task: str):
 
 
 def test_every_key_has_exactly_one_default():
-    """mimic/config.py's rule: env / algo / train / top-level values are the schema's defaults and no yaml sets
-    them; the groups' values are their yamls' and the schema gives them no default (MISSING or None)."""
+    """mimic/config/schema.py's rule: env / algo / train / top-level values are the schema's defaults and no yaml
+    sets them; the groups' values are their yamls' and the schema gives them no default (MISSING or None)."""
     assert set(OmegaConf.load(CONF_DIR / "config.yaml")) == {"defaults", "hydra"}  # no values of its own
     checked = 0
     for group in ("character", "skill", "task", "reward", "algo", "terrain"):
         for option in options(group):
-            keys = mimic.config._group_leaves(CONF_DIR, group, option)
+            keys = mimic.config.resume._group_leaves(CONF_DIR, group, option)
             for key in keys:
                 default = schema_default(key, task=option if group == "task" else "none")
                 assert _is_trivial(default), (f"conf/{group}/{option}.yaml sets {key}, which also has the default "
-                                              f"{default!r} in mimic/config.py")
+                                              f"{default!r} in mimic/config/schema.py")
                 checked += 1
     assert checked > 200
     # ... and the defaults are the ones measured for them (benchmarks/CPU.md; the recipe: benchmarks/RECIPE.md).

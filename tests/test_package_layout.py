@@ -1,5 +1,6 @@
 """Which package may import which, read off the source with ``ast`` (no imports are executed): the run-time packages
-never reach the offline authoring tools, data flows motion -> envs -> algos only, and scripts never lean on tests."""
+never reach the offline authoring tools, data flows motion -> envs -> algos only, the config sits below them all, and
+scripts never lean on tests."""
 
 import ast
 from pathlib import Path
@@ -65,6 +66,17 @@ def test_runtime_packages_do_not_import_the_authoring_tools(package):
 def test_data_flows_from_motion_to_envs_to_algos():
     assert offending_imports(sources(PACKAGE_ROOT / "motion"), ("mimic.envs", "mimic.algos")) == {}
     assert offending_imports(sources(PACKAGE_ROOT / "envs"), ("mimic.algos",)) == {}
+
+
+def test_the_config_sits_below_every_runtime_package():
+    assert offending_imports(sources(PACKAGE_ROOT / "config"), tuple(f"mimic.{p}" for p in RUNTIME_PACKAGES)) == {}
+
+
+def test_only_the_config_store_registers_with_hydra():
+    """Importing the schema, its checks or the resume rules must not fill Hydra's ConfigStore: only store.py's
+    explicit register_configs() does."""
+    others = [path for path in sources(PACKAGE_ROOT / "config") if path.name != "store.py"]
+    assert offending_imports(others, ("hydra.core.config_store",)) == {}
 
 
 def test_scripts_and_the_library_do_not_import_tests():

@@ -25,7 +25,6 @@ import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-import mimic.config  # noqa: F401  (registers base_config)
 from mimic import CONF_DIR, PROJECT_ROOT
 from mimic.algos.checkpoint import (
     CheckpointError,
@@ -43,10 +42,12 @@ from mimic.algos.networks import build_actor_critic
 from mimic.algos.ppo import PPOUpdater, make_loss, make_optimizer
 from mimic.algos.trainer import Trainer
 from mimic.cli import one_line_errors, remove_empty_run_dir
-from mimic.config import RESUME_SAFE_KEYS, config_for_resume, validate_config
+from mimic.config import RESUME_SAFE_KEYS, config_for_resume, register_configs, validate_config
 from mimic.errors import Aborted, BudgetReached, ConfigError, NonFiniteError
 from mimic.envs.toy_env import ToyTrackingEnv, make_toy_env
 from tests.test_ppo import press_ctrl_c_after, small_cfg, toy_cfg
+
+register_configs()  # these tests call Hydra's compose themselves
 
 
 def compose_cfg(overrides=()):

@@ -1,5 +1,6 @@
 # DeepMimic's robustness test (sec. 10): how scripts/bench_robustness.py perturbs a trained policy. Schema and the
-# meaning of each key: RobustnessCfg in mimic/config.py. Override on the command line: push.trials=32 max_envs=2048.
+# meaning of each key: RobustnessCfg in mimic/config/schema.py. Override on the command line: push.trials=32
+# max_envs=2048.
 tests: [push, projectile]
 timing:  # when a trial is perturbed, how long it is watched (the same for pushes and balls)
   watch_s: 2.0  # a fall this long after the push ends (the ball is thrown) counts; cut by a non-looping clip's end
