@@ -19,6 +19,7 @@ import time
 import mujoco
 import torch
 
+from mimic.config import EnvCfg
 from mimic.envs.character import load_character
 from mimic.envs.sim import Simulator
 from mimic.motion.rotations import quat_from_rotvec
@@ -110,8 +111,9 @@ def main() -> None:
           f"root z min")
     for n in args.n:
         t0 = time.perf_counter()
-        sim = Simulator(str(ch.mjcf_path), n, skeleton=ch.structure, device=args.device, kp=ch.kp, kd=ch.kd,
-                        torque_limit=ch.torque_limit, shard_size=args.shard_size, threads=args.threads, layout=args.layout)
+        env_cfg = EnvCfg(num_envs=n, device=args.device, layout=args.layout, shard_size=args.shard_size,
+                         sim_threads=args.threads)
+        sim = Simulator(ch, env_cfg)
         init = time.perf_counter() - t0
         steps = args.steps or max(10, math.ceil(1.5 / max(1e-4, 1.2e-4 * n + 4e-4)))
         per_step, root_z = time_simulator(sim, ch, steps)

@@ -21,6 +21,7 @@ import torch
 from omegaconf import OmegaConf
 
 from mimic import CONF_DIR, PROJECT_ROOT
+from mimic.config import EnvCfg
 from mimic.envs.character import load_character
 from mimic.envs.observations import mimic_observation_dim
 from mimic.motion.clip import CLIP_LAYOUTS, HUMANOID3D_LAYOUT, parse_clip
@@ -392,8 +393,7 @@ def test_stands_under_pd_holding_the_rest_pose(character):
     MJCF's standing height. The character stays up and upright, and only its feet touch the ground."""
     from mimic.envs.sim import Simulator
 
-    sim = Simulator(str(character.mjcf_path), 1, skeleton=character.structure, kp=character.kp, kd=character.kd,
-                    torque_limit=character.torque_limit, armature=character.armature)
+    sim = Simulator(character, EnvCfg(num_envs=1))
     start = sim.get_state().clone()
     sim.reset_envs(torch.tensor([0]), start.joint_q, torch.zeros_like(start.joint_qd))
     sim.set_targets(start.joint_q[:, 7:])
@@ -421,8 +421,7 @@ def test_random_targets_stay_finite(character):
     from mimic.motion.rotations import quat_from_rotvec
 
     n = 8
-    sim = Simulator(str(character.mjcf_path), n, skeleton=character.structure, kp=character.kp, kd=character.kd,
-                    torque_limit=character.torque_limit, armature=character.armature)
+    sim = Simulator(character, EnvCfg(num_envs=n))
     rest_q = sim.get_state().joint_q[:, 7:].clone()
     generator = torch.Generator().manual_seed(0)
     fastest = 0.0

@@ -12,6 +12,7 @@ import math
 import pytest
 import torch
 
+from mimic.config import EnvCfg
 from mimic.envs.character import load_character
 from mimic.envs.factory import build_library
 from mimic.envs.sim import Simulator
@@ -32,9 +33,13 @@ ANKLES = [CH.body_index("right_ankle"), CH.body_index("left_ankle")]
 ON_BACK = torch.tensor([0.0, -math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4)])
 
 
-def make(n, **kw) -> Simulator:
-    return Simulator(str(CH.mjcf_path), n, skeleton=CH.structure, kp=CH.kp, kd=CH.kd, torque_limit=CH.torque_limit,
-                     **kw)
+# Simulator's own keywords; make() puts every other one into the EnvCfg.
+SIM_OPTIONS = ("contact_bodies", "ground", "env_origins", "ball", "env_spacing", "friction", "graph")
+
+
+def make(n, character=CH, **kw) -> Simulator:
+    options = {k: kw.pop(k) for k in SIM_OPTIONS if k in kw}
+    return Simulator(character, EnvCfg(num_envs=n, **kw), **options)
 
 
 def coord(joint: str) -> int:
@@ -130,7 +135,8 @@ def test_velocities_are_com_linear_and_world_angular():
     the motion is smooth at the difference's scale (the stiff ankle damping would not be)."""
     dt = 1 / 2000
     zero = torch.zeros(28)
-    sim = Simulator(str(CH.mjcf_path), 1, skeleton=CH.structure, kp=zero, kd=zero, torque_limit=zero + 1.0, substeps=1, sim_dt=dt)
+    passive = dataclasses.replace(CH, kp=zero, kd=zero, torque_limit=zero + 1.0)
+    sim = make(1, passive, substeps=1, policy_hz=round(1 / dt))
     q = rest_pose(sim)
     q[:, 2] = 5.0
     for joint, angle in {"right_knee": -1.0, "left_knee": -1.0, "right_elbow": 1.0, "left_elbow": 1.0}.items():
@@ -298,8 +304,8 @@ def run(sim: Simulator, steps: int, seed: int = 0):
 
 
 def test_same_inputs_give_identical_results():
-    a, b = run(make(4, shard_size=2), 10), run(make(4, shard_size=2), 10)
-    threaded = run(make(4, shard_size=2, threads=2), 10)
+    a, b = run(make(4, shard_size=2, sim_threads=1), 10), run(make(4, shard_size=2, sim_threads=1), 10)
+    threaded = run(make(4, shard_size=2, sim_threads=2), 10)
     assert states_equal(a, b) and states_equal(a, threaded)
 
 
@@ -366,11 +372,10 @@ def test_simulator_refuses_a_skeleton_whose_masses_newton_does_not_share():
     heavier = CH.structure.body_mass.clone()
     heavier[CH.body_index("left_knee")] += 0.01
     with pytest.raises(ValueError, match="body 'left_knee'.*explicit <inertial>"):
-        Simulator(str(CH.mjcf_path), 1, skeleton=dataclasses.replace(CH.structure, body_mass=heavier), kp=CH.kp,
-                  kd=CH.kd, torque_limit=CH.torque_limit)
+        make(1, dataclasses.replace(CH, structure=dataclasses.replace(CH.structure, body_mass=heavier)))
     renamed = dataclasses.replace(CH.structure, body_names=CH.structure.body_names[:-1] + ("hand",))
     with pytest.raises(ValueError, match="Newton reads the bodies"):
-        Simulator(str(CH.mjcf_path), 1, skeleton=renamed, kp=CH.kp, kd=CH.kd, torque_limit=CH.torque_limit)
+        make(1, dataclasses.replace(CH, structure=renamed))
 
 
 def test_layouts_match():

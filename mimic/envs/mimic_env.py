@@ -104,16 +104,8 @@ class MimicEnv(EnvBase):
         self.terrain = terrain
         ground = {} if terrain is None else dict(ground=terrain.field.ground_field(),
                                                  env_origins=terrain.env_origins.cpu().numpy())
-        self.sim = Simulator(
-            str(character.mjcf_path), n, skeleton=character.structure, device=str(device),
-            sim_dt=1.0 / (settings.policy_hz * settings.substeps),
-            substeps=settings.substeps, kp=character.kp, kd=character.kd, torque_limit=character.torque_limit,
-            layout=settings.layout, shard_size=settings.shard_size, threads=settings.sim_threads,
-            contact_bodies=list(self.fall_contact_body_ids), armature=character.armature,
-            iterations=settings.solver_iterations, ls_iterations=settings.solver_ls_iterations,
-            njmax=settings.njmax, nconmax=settings.nconmax,
-            ball=ball if ball is not None else getattr(task, "ball", None), **ground,
-        )
+        self.sim = Simulator(character, settings, contact_bodies=list(self.fall_contact_body_ids),
+                             ball=ball if ball is not None else getattr(task, "ball", None), **ground)
         if getattr(task, "ball", None) is not None:
             # A task whose goal is a simulated body (the throw's ball) reads and writes it, by clip time.
             task.attach(self.sim, lambda: self.motion_time)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
 import torch
 
@@ -11,8 +14,11 @@ from mimic.envs.sim.mujoco_cpu import MujocoCpuBackend
 from mimic.envs.sim.mujoco_warp import MujocoWarpBackend
 from mimic.envs.sim.native_log import init_warp
 from mimic.envs.sim.scene import character_builder, check_matches_skeleton
-from mimic.motion.skeleton import Skeleton
 from mimic.motion.state import CharacterState
+
+if TYPE_CHECKING:
+    from mimic.config import EnvCfg
+    from mimic.envs.character import Character
 
 LAYOUTS = ("one_world", "worlds")  # the backends: MuJoCo C shards (CPU), MuJoCo-Warp worlds (GPU, or CPU)
 
@@ -20,33 +26,39 @@ LAYOUTS = ("one_world", "worlds")  # the backends: MuJoCo C shards (CPU), MuJoCo
 class Simulator:
     """N copies of one MJCF character under PD control, stepped in lock-step, state in and out as torch.
 
-    ``layout`` picks the backend: ``"one_world"`` (:class:`MujocoCpuBackend`, device cpu), ``"worlds"``
-    (:class:`MujocoWarpBackend`), ``"auto"`` the first on CPU, the second on CUDA; :attr:`backend` holds it.
-    Tensors returned by :meth:`get_state` and :meth:`ground_contacts` may be views of simulator memory: they
-    hold until the next :meth:`step` or :meth:`reset_envs`; ``clone()`` them to keep them longer.
+    Built from the character and the env's config whole, not from a list of their fields, so that every setting
+    has one default, the schema's. ``env.layout`` picks the backend: ``"one_world"`` (:class:`MujocoCpuBackend`,
+    device cpu), ``"worlds"`` (:class:`MujocoWarpBackend`), ``"auto"`` the first on CPU, the second on CUDA;
+    :attr:`backend` holds it. Tensors returned by :meth:`get_state` and :meth:`ground_contacts` may be views of
+    simulator memory: they hold until the next :meth:`step` or :meth:`reset_envs`; ``clone()`` them to keep them
+    longer.
 
-    ``skeleton`` is the character's structure as the reference uses it: its sizes are the simulator's, and the
-    state's COM is computed from its masses and COMs, so that simulated and reference COM of one pose agree;
-    Newton's reading of the MJCF is checked against it at construction.
+    The character's ``structure`` (its :class:`~mimic.motion.skeleton.Skeleton`, as the reference uses it) gives
+    the simulator its sizes, and the state's COM is computed from its masses and COMs, so that simulated and
+    reference COM of one pose agree; Newton's reading of the MJCF is checked against it at construction.
 
     ``ball``: every env also gets a ball (:mod:`mimic.envs.sim.ball`) that collides with the ground only (or, with
     ``hits_character``, also with its env's character, in the worlds layout); the ``ball_*`` methods read and
     write it. Without one they raise.
     """
 
-    def __init__(self, mjcf_path: str, num_envs: int, *, skeleton: Skeleton, device: str = "cpu",
-                 sim_dt: float = 1 / 240, substeps: int = 8, kp, kd, torque_limit, layout: str = "auto",
-                 shard_size: int = 32, env_spacing: float = 3.0, contact_bodies: list[int] | None = None,
-                 friction: float = 0.9,
-                 graph: bool = True, threads: int = 1, njmax: int = 200, nconmax: int = 100, armature=None,
-                 iterations: int | None = None, ls_iterations: int | None = None,
-                 ground: GroundField | None = None, env_origins: np.ndarray | None = None, ball: Ball | None = None):
-        """``ground``: a heightfield to stand on instead of the plane at z = 0; ``env_origins`` [num_envs, 3]: where
-        each env's origin lies in its world (positions cross this class env-local either way; default: a grid
-        ``env_spacing`` apart in the one-world layout, the world origin in the worlds layout); ``ball``: see the
-        class docstring."""
+    def __init__(self, character: Character, cfg: EnvCfg, *, contact_bodies: Sequence[int] | None = None,
+                 ground: GroundField | None = None, env_origins: np.ndarray | None = None, ball: Ball | None = None,
+                 env_spacing: float = 3.0, friction: float = 0.9, graph: bool = True):
+        """``cfg.num_envs`` copies of ``character`` (its MJCF, PD gains, torque limits, armature and skeleton),
+        simulated as ``cfg`` says: device, layout, ``cfg.substeps`` physics steps per policy step of
+        ``1 / cfg.policy_hz``, shards and threads (one_world), solver caps, constraint and contact rows (worlds).
+
+        ``contact_bodies``: the bodies :meth:`ground_contacts` reports (None: all); ``ground``: a heightfield to
+        stand on instead of the plane at z = 0; ``env_origins`` [num_envs, 3]: where each env's origin lies in its
+        world (positions cross this class env-local either way; default: a grid ``env_spacing`` apart in the
+        one-world layout, the world origin in the worlds layout); ``ball``: see the class docstring; ``graph``:
+        capture the worlds layout's substep loop in a CUDA graph."""
         init_warp()
-        self.device = torch.device(device)
+        num_envs, substeps, sim_dt = cfg.num_envs, cfg.substeps, 1.0 / (cfg.policy_hz * cfg.substeps)
+        mjcf_path, skeleton = str(character.mjcf_path), character.structure
+        self.device = torch.device(cfg.device)
+        layout = cfg.layout
         if layout == "auto":
             layout = "worlds" if self.device.type == "cuda" else "one_world"
         if layout not in LAYOUTS:
@@ -54,14 +66,15 @@ class Simulator:
         if layout == "one_world" and self.device.type != "cpu":
             raise ValueError("layout 'one_world' runs MuJoCo C and needs device='cpu'")
         self.layout, self.num_envs, self.sim_dt, self.substeps = layout, num_envs, sim_dt, substeps
-        character = character_builder(mjcf_path, kp, kd, torque_limit, friction, armature)
-        check_matches_skeleton(character, skeleton, mjcf_path)
+        builder = character_builder(mjcf_path, character.kp, character.kd, character.torque_limit, friction,
+                                    character.armature)
+        check_matches_skeleton(builder, skeleton, mjcf_path)
         self.ball = ball
         if ball is not None and ball.hits_character and layout != "worlds":
             raise ValueError("a ball that hits its character needs layout 'worlds': in one MuJoCo world of many "
                              "envs it would hit the other envs' characters too")
         if ball is not None:
-            add_ball(character, ball, friction)
+            add_ball(builder, ball, friction)
         self.skeleton = skeleton.to(self.device)  # masses and COMs of the simulated COM: the reference's own
         self.num_bodies = skeleton.num_bodies
         self.num_coords = skeleton.num_coords
@@ -74,8 +87,8 @@ class Simulator:
         # MuJoCo's constraint solver: at most `iterations` Newton steps, `ls_iterations` line-search steps each
         # (None: Newton's defaults, 100 / 50). MuJoCo C stops early at its tolerance; MuJoCo-Warp's batched solver
         # runs until every world has converged or the cap, so on the GPU the cap is a speed knob.
-        solver_options = {k: v for k, v in (("iterations", iterations), ("ls_iterations", ls_iterations))
-                          if v is not None}
+        solver_options = {k: v for k, v in (("iterations", cfg.solver_iterations),
+                                            ("ls_iterations", cfg.solver_ls_iterations)) if v is not None}
         copy_layout = CopyLayout(self.num_coords, self.num_dofs, self.num_bodies, ball is not None)
         common = dict(layout=copy_layout, substeps=substeps, dt=sim_dt, friction=friction,
                       solver_options=solver_options, ground=ground,
@@ -84,11 +97,11 @@ class Simulator:
             raise ValueError(f"env_origins has shape {common['origins'].shape}, expected ({num_envs}, 3)")
         self.backend: SimBackend
         if layout == "one_world":
-            self.backend = MujocoCpuBackend(character, num_envs, shard_size=shard_size, spacing=env_spacing,
-                                            threads=threads, **common)
+            self.backend = MujocoCpuBackend(builder, num_envs, shard_size=cfg.shard_size, spacing=env_spacing,
+                                            threads=cfg.sim_threads, **common)
         else:
-            self.backend = MujocoWarpBackend(character, num_envs, device=str(self.device), graph=graph,
-                                             njmax=njmax, nconmax=nconmax, **common)
+            self.backend = MujocoWarpBackend(builder, num_envs, device=str(self.device), graph=graph,
+                                             njmax=cfg.njmax, nconmax=cfg.nconmax, **common)
         # Read once: the model's gravity never changes, and on CUDA each read is a device-to-host copy.
         self._gravity = torch.as_tensor(self.backend.gravity(), dtype=torch.float32, device=self.device)
 
