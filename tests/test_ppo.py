@@ -17,7 +17,7 @@ from mimic.algos.networks import MixedPrecisionMLP, actor_normalizer, build_acto
 from mimic.algos.normalizer import RunningNormalizer
 from mimic.algos.ppo import AdaptiveKL, compute_advantages, explained_variance, kl_estimate, make_loss, refresh_log_prob
 from mimic.algos.trainer import Trainer
-from mimic.config import Config, HiddenPrecision
+from mimic.config import Config, HiddenPrecision, PPOCfg
 from mimic.envs.toy_env import ToyTrackingEnv, make_toy_env
 
 
@@ -261,6 +261,14 @@ def test_kl_estimate_and_adaptive_actor_lr():
     for _ in range(30):
         schedule.step(group, 1.0)
     assert group["lr"] == pytest.approx(1e-6)
+
+
+def test_adaptive_kl_takes_its_target_and_bounds_from_the_algo_config():
+    cfg = PPOCfg()
+    schedule = AdaptiveKL.of(cfg)
+    assert (schedule.desired_kl, schedule.min_lr, schedule.max_lr) == (cfg.desired_kl, cfg.actor_lr_min,
+                                                                       cfg.actor_lr_max)
+    assert AdaptiveKL.of(PPOCfg(desired_kl=None)) is None  # a fixed actor lr
 
 
 def test_explained_variance():

@@ -86,12 +86,22 @@ def kl_estimate(loss_out) -> torch.Tensor:
 @dataclass
 class AdaptiveKL:
     """rsl_rl-style actor learning-rate schedule, applied after every minibatch step: divide the lr by ``factor``
-    when the KL exceeds twice the target, multiply it when the KL is below half of it."""
+    when the KL exceeds twice the target, multiply it when the KL is below half of it, within [min_lr, max_lr].
+
+    The target and the bounds have no defaults here: they are ``algo.desired_kl``, ``algo.actor_lr_min`` and
+    ``algo.actor_lr_max`` (:meth:`of`)."""
 
     desired_kl: float
+    min_lr: float
+    max_lr: float
     factor: float = 1.5
-    min_lr: float = 1e-7
-    max_lr: float = 1e-3
+
+    @classmethod
+    def of(cls, algo_cfg) -> AdaptiveKL | None:
+        """The schedule of an ``algo`` config (PPOCfg), or None when ``desired_kl`` is null (a fixed lr)."""
+        if not algo_cfg.desired_kl:
+            return None
+        return cls(algo_cfg.desired_kl, min_lr=algo_cfg.actor_lr_min, max_lr=algo_cfg.actor_lr_max)
 
     def step(self, group: dict, kl: float) -> None:
         if kl > 2.0 * self.desired_kl:
@@ -124,11 +134,7 @@ class PPOUpdater:
         self.num_epochs = int(algo_cfg.num_epochs)
         self.num_minibatches = int(algo_cfg.num_minibatches)
         self.max_grad_norm = algo_cfg.max_grad_norm
-        self.kl_schedule = (
-            AdaptiveKL(algo_cfg.desired_kl, min_lr=algo_cfg.actor_lr_min, max_lr=algo_cfg.actor_lr_max)
-            if algo_cfg.desired_kl
-            else None
-        )
+        self.kl_schedule = AdaptiveKL.of(algo_cfg)
         self._actor_params = [p for p in actor.parameters() if p.requires_grad]
         self._critic_params = [p for p in critic.parameters() if p.requires_grad]
         self._all_params = unique_params(self._actor_params, self._critic_params)
