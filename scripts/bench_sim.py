@@ -19,7 +19,7 @@ import time
 import mujoco
 import torch
 
-from mimic.config import EnvCfg
+from mimic.config import SIM_LAYOUTS, EnvCfg
 from mimic.envs.character import load_character
 from mimic.envs.sim import Simulator
 from mimic.motion.rotations import quat_from_rotvec
@@ -99,10 +99,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, nargs="+", default=[1, 16, 64, 256])
     ap.add_argument("--steps", type=int, default=0, help="policy steps to time (default: ~1.5 s worth)")
-    ap.add_argument("--shard-size", type=int, default=32)
+    ap.add_argument("--shard-size", type=int, default=EnvCfg.shard_size)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--device", default="cpu")
-    ap.add_argument("--layout", default="auto", choices=["auto", "one_world", "worlds"])
+    ap.add_argument("--layout", default="auto", choices=SIM_LAYOUTS)
     ap.add_argument("--character", default="humanoid")
     args = ap.parse_args()
     ch = load_character(args.character)

@@ -159,6 +159,14 @@ def compose_all(choices):
             yield overrides, cfg
 
 
+def test_every_task_and_terrain_name_of_the_schema_has_its_implementation():
+    from mimic.envs.tasks import TASKS
+    from mimic.envs.terrain_kinds import KIND_KEYS
+
+    assert {"none", *TASKS} == set(mimic.config.TASK_NAMES) == set(mimic.config.TASK_SCHEMAS)
+    assert {"flat", *KIND_KEYS} == set(mimic.config.TERRAIN_NAMES)
+
+
 def test_every_group_option_composes_and_validates():
     """Every option of every group (the others at their defaults), and every task with every reward (a task may
     set reward keys). The full character x skill x task x reward product is the slow test below."""

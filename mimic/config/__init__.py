@@ -3,7 +3,8 @@
 One job per module:
 
 * ``schema.py`` — the dataclasses of every section (types, defaults, allowed values) and the name sets their
-  choices come from; the rule of where each key's value comes from is its docstring.
+  choices come from (``SIM_LAYOUTS``, ``CLIP_REWARDS``, ``TERRAIN_NAMES``, ``TASK_NAMES``, ...), which every other
+  check of those names uses; the rule of where each key's value comes from is its docstring.
 * ``fields.py`` — :func:`spec` and :class:`Check`: how a field declares its allowed values.
 * ``checks.py`` — :func:`validate_config` and :func:`typed_section`: a config against the schema, one
   :class:`~mimic.errors.ConfigError` naming every bad key.
@@ -33,9 +34,14 @@ from mimic.config.resume import (
     run_config,
 )
 from mimic.config.schema import (
+    CLIP_REWARDS,
     PUSH_DIRECTIONS,
     ROBUSTNESS_TESTS,
+    SIM_BACKENDS,
+    SIM_LAYOUTS,
+    TASK_NAMES,
     TASK_SCHEMAS,
+    TERRAIN_NAMES,
     CharacterCfg,
     CompositeCfg,
     Config,
@@ -74,6 +80,8 @@ __all__ = [
     "HeadingTaskCfg", "StrikeTaskCfg", "SkillSelectorTaskCfg", "TraverseTaskCfg", "ThrowTaskCfg", "TASK_SCHEMAS",
     "CompositeCfg", "RobustnessCfg", "TrialTimingCfg", "PushBenchCfg", "ProjectileBenchCfg", "PUSH_DIRECTIONS",
     "ROBUSTNESS_TESTS", "Estimator", "HiddenPrecision", "as_member",
+    # the name sets of the schema's choices
+    "CLIP_REWARDS", "SIM_BACKENDS", "SIM_LAYOUTS", "TASK_NAMES", "TERRAIN_NAMES",
     # fields and checks
     "Check", "spec", "validate_config", "typed_section", "section_schema", "field_schemas",
     # resume and budgets

@@ -56,6 +56,10 @@ def as_member(enum_cls: type[Enum], value) -> Enum:
 
 
 # ------------------------------------------------------------------------------------------------ env, algo, train
+SIM_BACKENDS = ("one_world", "worlds")  # MuJoCo C shards (CPU), MuJoCo-Warp worlds (GPU, or CPU): mimic.envs.sim
+SIM_LAYOUTS = ("auto", *SIM_BACKENDS)  # env.layout; auto: by device
+
+
 @dataclass
 class EnvCfg:
     """How the characters are simulated and how episodes run (the env is built from this, ``mimic.envs.factory``)."""
@@ -83,7 +87,7 @@ class EnvCfg:
     # this many metres from its reference's ends the episode as a fall does, under ET
     tracking_termination_m: Optional[float] = spec(None, gt=0)
     # auto: by device; one_world: MuJoCo C shards (CPU); worlds: MuJoCo-Warp worlds (GPU)
-    layout: str = spec("auto", choices=("auto", "one_world", "worlds"))
+    layout: str = spec("auto", choices=SIM_LAYOUTS)
     shard_size: int = spec(32, ge=1)  # CPU: characters per MuJoCo shard
     sim_threads: int = spec(2, ge=1)  # CPU: threads stepping the shards in parallel (mj_step releases the GIL)
     solver_iterations: Optional[int] = spec(None, ge=1)  # MuJoCo solver iterations cap (null: Newton's, 100)
@@ -215,6 +219,9 @@ class ThrowSkillCfg:
     release_time_s: float = spec(MISSING, ge=0)  # [s] clip time of the release (at the first policy step ending then)
 
 
+CLIP_REWARDS = ("sampled", "max")  # skill.clip_reward (null: sampled)
+
+
 @dataclass
 class SkillCfg:
     """What a skill trains on (conf/skill/<name>.yaml): its clips and its termination contacts."""
@@ -224,7 +231,7 @@ class SkillCfg:
     fall_contact_bodies: Optional[List[str]] = None  # ET bodies of this skill ([]: none; null: the character's)
     # how several clips reward: sampled (one clip drawn per episode) or max (r_I = max over the clips, all at the
     # same phase; mimic.envs.multiclip); null: sampled
-    clip_reward: Optional[str] = spec(None, choices=("sampled", "max"))
+    clip_reward: Optional[str] = spec(None, choices=CLIP_REWARDS)
     throw: Optional[ThrowSkillCfg] = None  # a throwing clip's hand and release (null: the clip throws nothing)
 
 
@@ -256,13 +263,16 @@ class RewardCfg:
     joint_weights: Optional[Dict[str, float]] = None  # joint (and 'root') -> weight in pose / velocity (null: all 1)
 
 
+TERRAIN_NAMES = ("flat", "stairs", "gaps", "mixed", "beam")  # flat: the plane; the others: mimic.envs.terrain_kinds
+
+
 @dataclass
 class TerrainCfg:
     """The ground (conf/terrain/<name>.yaml; mimic.envs.terrain): ``flat`` is the plane; the others are strips of
     obstacles along +x, side by side in one heightfield, env i on strip i mod ``strips``. A kind takes the keys its
     generator names (mimic.envs.terrain_kinds); the others stay null. Ranges [lo, hi] are drawn uniformly."""
 
-    name: str = spec(MISSING, choices=("flat", "stairs", "gaps", "mixed", "beam"))
+    name: str = spec(MISSING, choices=TERRAIN_NAMES)
     cell: Optional[float] = spec(None, gt=0)  # [m] heightfield grid spacing
     strips: Optional[int] = spec(None, ge=1)  # distinct strips (fewer than envs: envs share them round-robin)
     strip_length: Optional[float] = spec(None, gt=0)  # [m] along +x; beyond its end lies the pit
@@ -283,11 +293,14 @@ class TerrainCfg:
     beam_wavelength: Optional[List[float]] = spec(None, gt=0)  # [m] beam: length of one swing
 
 
+TASK_NAMES = ("none", "heading", "strike", "skill_selector", "traverse", "throw")  # none: pure imitation
+
+
 @dataclass
 class TaskCfg:
     """A task goal on top of imitation (conf/task/<name>.yaml); ``none`` is pure imitation."""
 
-    name: str = spec(MISSING, choices=("none", "heading", "strike", "skill_selector", "traverse", "throw"))
+    name: str = spec(MISSING, choices=TASK_NAMES)
 
 
 @dataclass
@@ -374,10 +387,10 @@ class ThrowTaskCfg(WeightedTaskCfg):
     ball_mass: float = spec(MISSING, gt=0)  # [kg]
 
 
-# Task name -> its schema. conf/task/<name>.yaml names its schema in its defaults list (/schema/task/<name>).
-TASK_SCHEMAS: dict[str, type[TaskCfg]] = {"none": TaskCfg, "heading": HeadingTaskCfg, "strike": StrikeTaskCfg,
-                                          "skill_selector": SkillSelectorTaskCfg, "traverse": TraverseTaskCfg,
-                                          "throw": ThrowTaskCfg}
+# Task name -> its schema, one per name of TASK_NAMES in its order. conf/task/<name>.yaml names its schema in its
+# defaults list (/schema/task/<name>).
+TASK_SCHEMAS: dict[str, type[TaskCfg]] = dict(zip(TASK_NAMES, (
+    TaskCfg, HeadingTaskCfg, StrikeTaskCfg, SkillSelectorTaskCfg, TraverseTaskCfg, ThrowTaskCfg), strict=True))
 
 
 @dataclass

@@ -37,7 +37,7 @@ from tensordict import TensorDict
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from mimic.config import EnvCfg, RewardCfg
+from mimic.config import CLIP_REWARDS, EnvCfg, RewardCfg
 from mimic.envs.actions import ActionMap
 from mimic.envs.character import Character
 from mimic.envs.heightmap import HeightmapGrid
@@ -84,8 +84,8 @@ class MimicEnv(EnvBase):
         ``ball_*`` methods move it); a task with a ball of its own brings that one instead."""
         if task is not None and task_weights is None:
             raise ValueError("a task needs its task_weights (w_I, w_G)")
-        if clip_reward not in ("sampled", "max"):
-            raise ValueError(f"clip_reward must be 'sampled' or 'max', got {clip_reward!r}")
+        if clip_reward not in CLIP_REWARDS:
+            raise ValueError(f"clip_reward must be {' or '.join(map(repr, CLIP_REWARDS))}, got {clip_reward!r}")
         if clip_reward == "max" and terrain is not None:
             raise ValueError("clip_reward='max' compares every clip on flat ground; it does not run on a terrain yet")
         if ball is not None and getattr(task, "ball", None) is not None:

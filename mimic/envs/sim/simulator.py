@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
+from mimic.config import SIM_BACKENDS, SIM_LAYOUTS
 from mimic.envs.sim.backend import GroundField, SimBackend
 from mimic.envs.sim.ball import Ball, CopyLayout, add_ball
 from mimic.envs.sim.mujoco_cpu import MujocoCpuBackend
@@ -19,8 +20,6 @@ from mimic.motion.state import CharacterState
 if TYPE_CHECKING:
     from mimic.config import EnvCfg
     from mimic.envs.character import Character
-
-LAYOUTS = ("one_world", "worlds")  # the backends: MuJoCo C shards (CPU), MuJoCo-Warp worlds (GPU, or CPU)
 
 
 class Simulator:
@@ -61,8 +60,9 @@ class Simulator:
         layout = cfg.layout
         if layout == "auto":
             layout = "worlds" if self.device.type == "cuda" else "one_world"
-        if layout not in LAYOUTS:
-            raise ValueError(f"layout must be 'auto', 'one_world' or 'worlds', got {layout!r}")
+        if layout not in SIM_BACKENDS:
+            raise ValueError(f"layout must be {', '.join(map(repr, SIM_LAYOUTS[:-1]))} or {SIM_LAYOUTS[-1]!r}, "
+                             f"got {layout!r}")
         if layout == "one_world" and self.device.type != "cpu":
             raise ValueError("layout 'one_world' runs MuJoCo C and needs device='cpu'")
         self.layout, self.num_envs, self.sim_dt, self.substeps = layout, num_envs, sim_dt, substeps

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from mimic.config import EnvCfg, SkillCfg, TaskCfg
+from mimic.config import TASK_NAMES, EnvCfg, SkillCfg, TaskCfg
 from mimic.envs.tasks.base import Task
 from mimic.envs.tasks.heading import HeadingTask
 from mimic.envs.tasks.skill_selector import SkillSelectorTask
@@ -21,7 +21,7 @@ def _skill_free(build: Callable[..., Task]) -> Callable[..., Task]:
 
 
 # name -> constructor(task config, character, env config, motion library, *, skill=the skill's config,
-# terrain=the env's terrain or None)
+# terrain=the env's terrain or None), for every name of TASK_NAMES but none
 TASKS: dict[str, Callable[..., Task]] = {"heading": _skill_free(HeadingTask.from_config),
                                          "strike": _skill_free(StrikeTask.from_config),
                                          "skill_selector": _skill_free(SkillSelectorTask.from_config),
@@ -33,6 +33,6 @@ def make_task(cfg: TaskCfg, character, env_cfg: EnvCfg, library=None, skill: Ski
               terrain=None) -> Task | None:
     if cfg.name == "none":
         return None
-    if cfg.name not in TASKS:
-        raise ValueError(f"task.name: unknown task '{cfg.name}' (known: {sorted(['none', *TASKS])})")
+    if cfg.name not in TASK_NAMES:
+        raise ValueError(f"task.name: unknown task '{cfg.name}' (known: {sorted(TASK_NAMES)})")
     return TASKS[cfg.name](cfg, character, env_cfg, library, skill=skill, terrain=terrain)
