@@ -20,6 +20,7 @@ import mujoco
 import torch
 
 from mimic.cli import run_program
+from mimic.config import SIM_LAYOUTS, EnvCfg
 from mimic.envs.character import load_character
 from mimic.envs.sim import Simulator
 from mimic.motion.rotations import quat_from_rotvec
@@ -99,10 +100,10 @@ def _run(argv: list[str]) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, nargs="+", default=[1, 16, 64, 256])
     ap.add_argument("--steps", type=int, default=0, help="policy steps to time (default: ~1.5 s worth)")
-    ap.add_argument("--shard-size", type=int, default=32)
+    ap.add_argument("--shard-size", type=int, default=EnvCfg.shard_size)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--device", default="cpu")
-    ap.add_argument("--layout", default="auto", choices=["auto", "one_world", "worlds"])
+    ap.add_argument("--layout", default="auto", choices=SIM_LAYOUTS)
     ap.add_argument("--character", default="humanoid")
     args = ap.parse_args(argv)
     ch = load_character(args.character)
@@ -111,8 +112,9 @@ def _run(argv: list[str]) -> None:
           f"root z min")
     for n in args.n:
         t0 = time.perf_counter()
-        sim = Simulator(str(ch.mjcf_path), n, skeleton=ch.structure, device=args.device, kp=ch.kp, kd=ch.kd,
-                        torque_limit=ch.torque_limit, shard_size=args.shard_size, threads=args.threads, layout=args.layout)
+        env_cfg = EnvCfg(num_envs=n, device=args.device, layout=args.layout, shard_size=args.shard_size,
+                         sim_threads=args.threads)
+        sim = Simulator(ch, env_cfg)
         init = time.perf_counter() - t0
         steps = args.steps or max(10, math.ceil(1.5 / max(1e-4, 1.2e-4 * n + 4e-4)))
         per_step, root_z = time_simulator(sim, ch, steps)

@@ -37,7 +37,7 @@ from tensordict import TensorDict
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from mimic.config import EnvCfg, RewardCfg
+from mimic.config import CLIP_REWARDS, EnvCfg, RewardCfg
 from mimic.envs.actions import ActionMap
 from mimic.envs.character import Character
 from mimic.envs.heightmap import HeightmapGrid
@@ -84,8 +84,8 @@ class MimicEnv(EnvBase):
         ``ball_*`` methods move it); a task with a ball of its own brings that one instead."""
         if task is not None and task_weights is None:
             raise ValueError("a task needs its task_weights (w_I, w_G)")
-        if clip_reward not in ("sampled", "max"):
-            raise ValueError(f"clip_reward must be 'sampled' or 'max', got {clip_reward!r}")
+        if clip_reward not in CLIP_REWARDS:
+            raise ValueError(f"clip_reward must be {' or '.join(map(repr, CLIP_REWARDS))}, got {clip_reward!r}")
         if clip_reward == "max" and terrain is not None:
             raise ValueError("clip_reward='max' compares every clip on flat ground; it does not run on a terrain yet")
         if ball is not None and getattr(task, "ball", None) is not None:
@@ -104,16 +104,8 @@ class MimicEnv(EnvBase):
         self.terrain = terrain
         ground = {} if terrain is None else dict(ground=terrain.field.ground_field(),
                                                  env_origins=terrain.env_origins.cpu().numpy())
-        self.sim = Simulator(
-            str(character.mjcf_path), n, skeleton=character.structure, device=str(device),
-            sim_dt=1.0 / (settings.policy_hz * settings.substeps),
-            substeps=settings.substeps, kp=character.kp, kd=character.kd, torque_limit=character.torque_limit,
-            layout=settings.layout, shard_size=settings.shard_size, threads=settings.sim_threads,
-            contact_bodies=list(self.fall_contact_body_ids), armature=character.armature,
-            iterations=settings.solver_iterations, ls_iterations=settings.solver_ls_iterations,
-            njmax=settings.njmax, nconmax=settings.nconmax,
-            ball=ball if ball is not None else getattr(task, "ball", None), **ground,
-        )
+        self.sim = Simulator(character, settings, contact_bodies=list(self.fall_contact_body_ids),
+                             ball=ball if ball is not None else getattr(task, "ball", None), **ground)
         if getattr(task, "ball", None) is not None:
             # A task whose goal is a simulated body (the throw's ball) reads and writes it, by clip time.
             task.attach(self.sim, lambda: self.motion_time)

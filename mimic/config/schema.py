@@ -1,9 +1,12 @@
-"""Hydra structured config schema of mimic, its value checks, and what a resumed run may change.
+"""The typed schema of mimic's config: one dataclass per section, each field with its type, its default (or none)
+and its allowed values (``spec(32, ge=1)``, checked by :mod:`mimic.config.checks`).
 
-The dataclasses below are registered in Hydra's ConfigStore as ``base_config`` (first entry of the defaults list
-in ``conf/config.yaml``), and each task's as ``schema/task/<name>`` (named in the defaults list of
-``conf/task/<name>.yaml``). Every section is typed, so Hydra rejects typos and wrong types at compose time:
-``env.rsi=flase`` (not a bool), ``env.foo=1`` (no such key), ``character.joints.neck.kp=stiff`` (not a number).
+Hydra composes ``conf/`` onto these dataclasses once :func:`mimic.config.store.register_configs` has stored them
+(``base_config``, the first entry of the defaults list in ``conf/config.yaml``, and each task's as
+``schema/task/<name>``, named in the defaults list of ``conf/task/<name>.yaml``). Every section is typed, so Hydra
+rejects typos and wrong types at compose time: ``env.rsi=flase`` (not a bool), ``env.foo=1`` (no such key),
+``character.joints.neck.kp=stiff`` (not a number). Importing this module registers nothing: it is plain data that
+the env, the learner and the tools read without Hydra.
 
 Where a key's value comes from (one place per key):
 
@@ -17,32 +20,17 @@ Where a key's value comes from (one place per key):
 
 ``tests/test_config.py`` checks this: no key has both a default here (other than MISSING / None / empty) and a
 value in a yaml, and every option of every group composes into a config that validates.
-
-Allowed values are declared with each field (``spec(32, ge=1)``) and checked by :func:`validate_config` (and, for
-one section, :func:`typed_section`), which also refuse missing keys and keys the schema does not have when
-Hydra's ``+key=value`` added them. :data:`RESUME_SAFE_KEYS` lists the keys a resumed run may change;
-:func:`config_for_resume` builds a resumed run's config from the run's own one.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import difflib
-import os
-import typing
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import Enum
-from pathlib import Path
-from typing import Any, Dict, List, Optional, TypeVar, Union
+from typing import Dict, List, Optional
 
-from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
-from omegaconf.errors import OmegaConfBaseException
+from omegaconf import MISSING
 
-from mimic.errors import ConfigError
-
-T = TypeVar("T")
+from mimic.config.fields import spec
 
 
 class Estimator(Enum):
@@ -67,48 +55,11 @@ def as_member(enum_cls: type[Enum], value) -> Enum:
     return value if isinstance(value, enum_cls) else enum_cls[str(value)]
 
 
-@dataclass(frozen=True)
-class Check:
-    """Allowed values of a field: bounds (``ge``/``gt``/``le``) and/or a set of ``choices``. For a list field the
-    bounds apply to every item. ``None`` always passes (whether a field may be null is its type's business)."""
-
-    ge: float | None = None
-    gt: float | None = None
-    le: float | None = None
-    choices: tuple | None = None
-
-    def problem(self, value) -> str | None:
-        """Why ``value`` is not allowed, or None."""
-        if value is None:
-            return None
-        if isinstance(value, (list, tuple, ListConfig)):
-            for item in value:
-                if (why := self.problem(item)) is not None:
-                    return f"every item {why}"
-            return None
-        if self.choices is not None:
-            return None if value in self.choices else f"must be one of {list(self.choices)}"
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            return "must be a number"
-        if self.ge is not None and not value >= self.ge:
-            return f"must be >= {self.ge:g}"
-        if self.gt is not None and not value > self.gt:
-            return f"must be > {self.gt:g}"
-        if self.le is not None and not value <= self.le:
-            return f"must be <= {self.le:g}"
-        return None
-
-
-def spec(default, *, ge=None, gt=None, le=None, choices=None):
-    """A dataclass field with its default and its allowed values (checked by :func:`validate_config`). A
-    callable ``default`` is a default factory (for lists)."""
-    check = Check(ge, gt, le, tuple(choices) if choices is not None else None)
-    if callable(default):
-        return field(default_factory=default, metadata={"check": check})
-    return field(default=default, metadata={"check": check})
-
-
 # ------------------------------------------------------------------------------------------------ env, algo, train
+SIM_BACKENDS = ("one_world", "worlds")  # MuJoCo C shards (CPU), MuJoCo-Warp worlds (GPU, or CPU): mimic.envs.sim
+SIM_LAYOUTS = ("auto", *SIM_BACKENDS)  # env.layout; auto: by device
+
+
 @dataclass
 class EnvCfg:
     """How the characters are simulated and how episodes run (the env is built from this, ``mimic.envs.factory``)."""
@@ -136,7 +87,7 @@ class EnvCfg:
     # this many metres from its reference's ends the episode as a fall does, under ET
     tracking_termination_m: Optional[float] = spec(None, gt=0)
     # auto: by device; one_world: MuJoCo C shards (CPU); worlds: MuJoCo-Warp worlds (GPU)
-    layout: str = spec("auto", choices=("auto", "one_world", "worlds"))
+    layout: str = spec("auto", choices=SIM_LAYOUTS)
     shard_size: int = spec(32, ge=1)  # CPU: characters per MuJoCo shard
     sim_threads: int = spec(2, ge=1)  # CPU: threads stepping the shards in parallel (mj_step releases the GIL)
     solver_iterations: Optional[int] = spec(None, ge=1)  # MuJoCo solver iterations cap (null: Newton's, 100)
@@ -268,6 +219,9 @@ class ThrowSkillCfg:
     release_time_s: float = spec(MISSING, ge=0)  # [s] clip time of the release (at the first policy step ending then)
 
 
+CLIP_REWARDS = ("sampled", "max")  # skill.clip_reward (null: sampled)
+
+
 @dataclass
 class SkillCfg:
     """What a skill trains on (conf/skill/<name>.yaml): its clips and its termination contacts."""
@@ -277,7 +231,7 @@ class SkillCfg:
     fall_contact_bodies: Optional[List[str]] = None  # ET bodies of this skill ([]: none; null: the character's)
     # how several clips reward: sampled (one clip drawn per episode) or max (r_I = max over the clips, all at the
     # same phase; mimic.envs.multiclip); null: sampled
-    clip_reward: Optional[str] = spec(None, choices=("sampled", "max"))
+    clip_reward: Optional[str] = spec(None, choices=CLIP_REWARDS)
     throw: Optional[ThrowSkillCfg] = None  # a throwing clip's hand and release (null: the clip throws nothing)
 
 
@@ -309,13 +263,16 @@ class RewardCfg:
     joint_weights: Optional[Dict[str, float]] = None  # joint (and 'root') -> weight in pose / velocity (null: all 1)
 
 
+TERRAIN_NAMES = ("flat", "stairs", "gaps", "mixed", "beam")  # flat: the plane; the others: mimic.envs.terrain_kinds
+
+
 @dataclass
 class TerrainCfg:
     """The ground (conf/terrain/<name>.yaml; mimic.envs.terrain): ``flat`` is the plane; the others are strips of
     obstacles along +x, side by side in one heightfield, env i on strip i mod ``strips``. A kind takes the keys its
     generator names (mimic.envs.terrain_kinds); the others stay null. Ranges [lo, hi] are drawn uniformly."""
 
-    name: str = spec(MISSING, choices=("flat", "stairs", "gaps", "mixed", "beam"))
+    name: str = spec(MISSING, choices=TERRAIN_NAMES)
     cell: Optional[float] = spec(None, gt=0)  # [m] heightfield grid spacing
     strips: Optional[int] = spec(None, ge=1)  # distinct strips (fewer than envs: envs share them round-robin)
     strip_length: Optional[float] = spec(None, gt=0)  # [m] along +x; beyond its end lies the pit
@@ -336,11 +293,14 @@ class TerrainCfg:
     beam_wavelength: Optional[List[float]] = spec(None, gt=0)  # [m] beam: length of one swing
 
 
+TASK_NAMES = ("none", "heading", "strike", "skill_selector", "traverse", "throw")  # none: pure imitation
+
+
 @dataclass
 class TaskCfg:
     """A task goal on top of imitation (conf/task/<name>.yaml); ``none`` is pure imitation."""
 
-    name: str = spec(MISSING, choices=("none", "heading", "strike", "skill_selector", "traverse", "throw"))
+    name: str = spec(MISSING, choices=TASK_NAMES)
 
 
 @dataclass
@@ -427,10 +387,10 @@ class ThrowTaskCfg(WeightedTaskCfg):
     ball_mass: float = spec(MISSING, gt=0)  # [kg]
 
 
-# Task name -> its schema. conf/task/<name>.yaml names its schema in its defaults list (/schema/task/<name>).
-TASK_SCHEMAS: dict[str, type[TaskCfg]] = {"none": TaskCfg, "heading": HeadingTaskCfg, "strike": StrikeTaskCfg,
-                                          "skill_selector": SkillSelectorTaskCfg, "traverse": TraverseTaskCfg,
-                                          "throw": ThrowTaskCfg}
+# Task name -> its schema, one per name of TASK_NAMES in its order. conf/task/<name>.yaml names its schema in its
+# defaults list (/schema/task/<name>).
+TASK_SCHEMAS: dict[str, type[TaskCfg]] = dict(zip(TASK_NAMES, (
+    TaskCfg, HeadingTaskCfg, StrikeTaskCfg, SkillSelectorTaskCfg, TraverseTaskCfg, ThrowTaskCfg), strict=True))
 
 
 @dataclass
@@ -511,353 +471,3 @@ class Config:
     seed: int = 0  # seeds the networks, the envs (seed + rank) and the evaluation envs (seed + 1)
     resume: Optional[str] = None  # run directory or checkpoint file to continue from
     run_dir: Optional[str] = None  # null: Hydra's output directory (or the resumed run's directory)
-
-
-# --------------------------------------------------------------------------------------------------- checks
-def _plain(cfg) -> Any:
-    if isinstance(cfg, (DictConfig, ListConfig)):
-        return OmegaConf.to_container(cfg, resolve=True, enum_to_str=True)
-    return cfg
-
-
-def _enum_name(value):
-    return value.name if isinstance(value, Enum) else value
-
-
-def _without_optional(hint):
-    if typing.get_origin(hint) is Union:
-        args = [a for a in typing.get_args(hint) if a is not type(None)]
-        return args[0] if len(args) == 1 else hint
-    return hint
-
-
-def _section_type(hint) -> type | None:
-    """The schema a field of type ``hint`` holds (``CharacterCfg``, ``Optional[CharacterCfg]``), or None."""
-    hint = _without_optional(hint)
-    return hint if isinstance(hint, type) and dataclasses.is_dataclass(hint) else None
-
-
-def _entry_type(hint) -> type | None:
-    """The schema of the values of a ``Dict[str, <schema>]`` field, or None."""
-    hint = _without_optional(hint)
-    if typing.get_origin(hint) is dict:
-        return _section_type(typing.get_args(hint)[1])
-    return None
-
-
-def section_schema(node: Mapping, schema: type) -> type:
-    """The schema of a section: ``schema``, but a task section's is the one its ``name`` has (TASK_SCHEMAS)."""
-    if issubclass(schema, TaskCfg) and isinstance(node, Mapping):
-        return TASK_SCHEMAS.get(str(node.get("name")), schema)
-    return schema
-
-
-def field_schemas(schema: type) -> dict[str, tuple[dataclasses.Field, Any]]:
-    """Field name -> (its dataclass field, its resolved type) of ``schema``."""
-    hints = typing.get_type_hints(schema)
-    return {f.name: (f, hints[f.name]) for f in dataclasses.fields(schema)}
-
-
-def _is_missing(node: Mapping, key: str) -> bool:
-    if isinstance(node, DictConfig):
-        return OmegaConf.is_missing(node, key)
-    return node[key] == MISSING
-
-
-def _check_section(node: Mapping, schema: type, prefix: str, problems: list[str]) -> None:
-    schema = section_schema(node, schema)
-    fields = field_schemas(schema)
-    present = set(node.keys())
-    for key in present - set(fields):
-        close = difflib.get_close_matches(str(key), list(fields), n=1)
-        hint = f" (did you mean '{prefix}{close[0]}'?)" if close else ""
-        problems.append(f"unknown config key '{prefix}{key}'{hint}: {schema.__name__} in mimic/config.py has "
-                        f"no such key, so it would be ignored")
-    for name, (f, hint) in fields.items():
-        if name not in present:
-            if f.default is MISSING and f.default_factory is dataclasses.MISSING:
-                problems.append(f"{prefix}{name}: missing (it has no default, so its config must set it)")
-            continue
-        if _is_missing(node, name):
-            problems.append(f"{prefix}{name}: missing (it has no default, so its config must set it)")
-            continue
-        value = node[name]
-        if value is None:
-            continue
-        if (section := _section_type(hint)) is not None:
-            if isinstance(value, Mapping):
-                _check_section(value, section, f"{prefix}{name}.", problems)
-            continue
-        if (entry := _entry_type(hint)) is not None:
-            for key, item in value.items() if isinstance(value, Mapping) else ():
-                if isinstance(item, Mapping):
-                    _check_section(item, entry, f"{prefix}{name}.{key}.", problems)
-            continue
-        check = f.metadata.get("check")
-        if check is not None and (why := check.problem(_enum_name(value))) is not None:
-            problems.append(f"{prefix}{name}={_plain(value)!r} is not allowed: {why}")
-
-
-def typed_section(node: Mapping, schema: type[T], key: str) -> T:
-    """Section ``key`` of a config (``node``: a mapping or a DictConfig) as an instance of ``schema`` (of the
-    schema its name picks, for a task): a :class:`ConfigError` names every wrong type, unknown or missing key and
-    value out of its field's bounds. ``key`` "" names the keys as they are (a config file of its own)."""
-    schema = section_schema(node, schema)
-    try:
-        merged = OmegaConf.merge(OmegaConf.structured(schema), node)
-    except OmegaConfBaseException as exc:
-        where = ".".join(part for part in (key, exc.full_key) if part) or "config"
-        raise ConfigError(f"{where}: {str(exc).splitlines()[0]}") from None
-    problems: list[str] = []
-    _check_section(merged, schema, f"{key}." if key else "", problems)
-    if problems:
-        raise ConfigError("; ".join(problems))
-    return OmegaConf.to_object(merged)
-
-
-def compose_config(*overrides: str) -> DictConfig:
-    """``conf/config.yaml`` composed with ``overrides``, outside a Hydra app (scripts, tests)."""
-    from hydra import compose, initialize_config_dir
-
-    from mimic import CONF_DIR
-
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return compose("config", overrides=list(overrides))
-
-
-def validate_config(cfg) -> None:
-    """Raise :class:`ConfigError` naming every key of ``cfg`` (a composed config) whose value its field does not
-    allow, that is missing, or that the schema does not have (e.g. added with ``+env.num_env=3``)."""
-    problems: list[str] = []
-    _check_section(cfg, Config, "", problems)
-    if problems:
-        raise ConfigError("; ".join(problems))
-
-
-# --------------------------------------------------------------------------------------------------- resume
-# What the command line may change when it resumes a run; everything else comes from the run's own config.
-# The budgets are totals over the whole run (they count what earlier starts of the run already did).
-RESUME_SAFE_KEYS = (
-    "train.max_iterations", "train.max_samples", "train.max_wall_seconds",  # budgets (totals, across resumes)
-    "train.eval_every", "train.eval_episodes", "train.eval_in_background",  # evaluation
-    "train.log_every",  # logging
-    "train.checkpoint_every", "train.checkpoint_every_s", "train.keep_checkpoints",  # checkpointing
-    "env.device", "env.sim_threads",  # where and on how many threads it runs, not what it learns
-)
-# Keys that say which run to continue and where: they are the resume itself, not the run's config.
-_RESUME_OWN_KEYS = ("resume", "run_dir")
-_MISSING = object()
-
-
-def _leaves(tree, prefix: str = "") -> dict[str, Any]:
-    """Dotted key -> value of every leaf of a nested mapping (lists and empty mappings are leaves)."""
-    if isinstance(tree, Mapping) and tree:
-        out = {}
-        for key, value in tree.items():
-            out.update(_leaves(value, f"{prefix}{key}."))
-        return out
-    return {prefix[:-1]: tree}
-
-
-def _select(tree: Mapping, key: str):
-    node = tree
-    for part in key.split("."):
-        if not isinstance(node, Mapping) or part not in node:
-            return _MISSING
-        node = node[part]
-    return node
-
-
-def _show(value) -> str:
-    return "(not set)" if value is _MISSING else repr(value)
-
-
-def _same(key: str, run_value, value) -> bool:
-    """Whether ``value`` keeps the run's ``run_value`` of ``key`` (``auto`` precision keeps what it resolved to)."""
-    return run_value == value or (key == "algo.hidden_precision" and value == HiddenPrecision.auto.name)
-
-
-# What a run saved before these keys existed did; its config gets these values, not the defaults of later runs.
-_BEFORE_THE_KEY = {"env.reference_action_obs": False, "env.residual_action": False, "env.sim_threads": 1,
-                   "algo.hidden_precision": HiddenPrecision.float32.name, "env.sync_root_position": False}
-
-
-def run_config(saved: Mapping) -> DictConfig:
-    """A run's saved config (a checkpoint's ``config``: plain, resolved) as a typed config of this schema; keys
-    the run predates get the value they had before they existed (:data:`_BEFORE_THE_KEY`), else the schema's."""
-    typed = OmegaConf.structured(Config)
-    task = saved.get("task")
-    if isinstance(task, Mapping):
-        typed.task = OmegaConf.structured(section_schema(task, TaskCfg))
-    if isinstance(saved, Mapping) and "terrain" not in saved:  # saved before terrains existed: it ran on the plane
-        typed.terrain = OmegaConf.structured(TerrainCfg(name="flat"))
-    for key, value in _BEFORE_THE_KEY.items():
-        section = _select(saved, key.rsplit(".", 1)[0])
-        if isinstance(section, Mapping) and _select(saved, key) is _MISSING:
-            OmegaConf.update(typed, key, value)
-    try:
-        return OmegaConf.merge(typed, saved)
-    except Exception as exc:  # noqa: BLE001  (omegaconf raises several kinds)
-        raise ConfigError(f"the run's saved config does not fit this version's schema: {exc}") from None
-
-
-def resume_differences(saved: Mapping, cfg) -> list[str]:
-    """Keys outside :data:`RESUME_SAFE_KEYS` whose value in ``cfg`` differs from the run's saved config, as
-    ``key: the run has X, this config Y``. ``algo.hidden_precision: auto`` matches what the run resolved it to."""
-    run = _leaves(_plain(run_config(saved)))
-    now = _leaves(_plain(cfg))
-    out = []
-    for key in sorted(set(run) | set(now)):
-        if key in RESUME_SAFE_KEYS or key.split(".")[0] in _RESUME_OWN_KEYS:
-            continue
-        a, b = run.get(key, _MISSING), now.get(key, _MISSING)
-        if not _same(key, a, b):
-            out.append(f"{key}: the run has {_show(a)}, this config {_show(b)}")
-    return out
-
-
-def _group_leaves(conf_dir: Path, group: str, option: str) -> list[str] | None:
-    """Dotted keys that ``group=option`` sets (from conf/<group>/<option>.yaml), or None if that file is not here."""
-    path = Path(conf_dir) / group / f"{option}.yaml"
-    if not path.is_file():
-        return None
-    text = path.read_text()
-    content = _plain(OmegaConf.create(text)) or {}
-    content.pop("defaults", None)
-    if not content:  # an option that only names itself (conf/algo/ppo.yaml) sets no key
-        return []
-    is_global = any(line.strip().replace(" ", "") == "#@package_global_" for line in text.splitlines()[:5])
-    return sorted(_leaves(content if is_global else {group: content}))
-
-
-def config_for_resume(saved: Mapping, cli_cfg, overrides: list[str], run_dir: str | os.PathLike,
-                      conf_dir: str | os.PathLike) -> DictConfig:
-    """The config of a resumed run: the run's own (``saved``, from its checkpoint) with the changes of the
-    command line that :data:`RESUME_SAFE_KEYS` allows. ``cli_cfg`` is what Hydra composed from ``overrides`` (the
-    command line); an override that repeats the run's value is fine, any other is refused with a
-    :class:`ConfigError` naming the key and the run's value."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
-    cfg = run_config(saved)
-    run_plain, cli_plain = _plain(cfg), _plain(cli_cfg)
-    refused: list[str] = []
-    for override in OverridesParser.create().parse_overrides(list(overrides)):
-        key = override.key_or_group
-        if key == "hydra" or key.startswith(("hydra.", "hydra/")) or key == "resume":
-            continue
-        if key == "run_dir":
-            asked = cli_plain.get("run_dir")
-            if asked is not None and Path(asked).resolve() != Path(run_dir).resolve():
-                refused.append(f"run_dir={asked} (a resumed run continues in its own directory)")
-            continue
-        if override.is_delete():
-            refused.append(f"{override.input_line} (the run has {key}={_show(_select(run_plain, key))})")
-            continue
-        group_keys = _group_leaves(conf_dir, key, str(override.value())) if "." not in key else None
-        if group_keys is not None:  # a config group (skill=backflip): every key its file sets must match the run's
-            differ = [leaf for leaf in group_keys if leaf not in RESUME_SAFE_KEYS
-                      and not _same(leaf, _select(run_plain, leaf), _select(cli_plain, leaf))]
-            if differ:
-                refused.append(f"{override.input_line} (the run has " + ", ".join(
-                    f"{leaf}={_show(_select(run_plain, leaf))}" for leaf in differ[:3]) + ")")
-            continue
-        a, b = _select(run_plain, key), _select(cli_plain, key)
-        if _same(key, a, b):
-            continue
-        if key in RESUME_SAFE_KEYS:
-            OmegaConf.update(cfg, key, b, merge=False)
-        else:
-            refused.append(f"{override.input_line} (the run has {key}={_show(a)})")
-    if refused:
-        raise ConfigError(
-            f"resume={run_dir} continues the run with its own config ({Path(run_dir) / 'config.yaml'}), so these "
-            f"overrides are refused: {'; '.join(refused)}. On resume the command line may change only "
-            f"{', '.join(RESUME_SAFE_KEYS)}; start a new run to change anything else")
-    cfg.resume = cli_plain.get("resume")
-    cfg.run_dir = str(run_dir)
-    return cfg
-
-
-# --------------------------------------------------------------------------------------------------- budgets
-_BUDGETS = ("max_iterations", "max_samples", "max_wall_seconds")
-
-
-def budget_reached(train_cfg, iteration: int, samples: int, wall_time: float) -> str | None:
-    """The first budget (``max_iterations`` / ``max_samples`` / ``max_wall_seconds``, totals over the whole run)
-    that the run's counters have reached, or None."""
-    done = {"max_iterations": iteration, "max_samples": samples, "max_wall_seconds": wall_time}
-    for name in _BUDGETS:
-        limit = train_cfg.get(name)
-        if limit is not None and done[name] >= limit:
-            return name
-    return None
-
-
-def budget_text(train_cfg, iteration: int, samples: int, wall_time: float) -> str:
-    """The run's budgets and what is left of them, e.g. ``train.max_iterations=100 (20 more after iteration 80)``."""
-    parts = []
-    if train_cfg.get("max_iterations") is not None:
-        left = max(0, train_cfg.max_iterations - iteration)
-        parts.append(f"train.max_iterations={train_cfg.max_iterations} ({left} more after iteration {iteration})")
-    if train_cfg.get("max_samples") is not None:
-        left = max(0, train_cfg.max_samples - samples)
-        parts.append(f"train.max_samples={train_cfg.max_samples} ({left} more after {samples})")
-    if train_cfg.get("max_wall_seconds") is not None:
-        left = max(0.0, train_cfg.max_wall_seconds - wall_time)
-        parts.append(f"train.max_wall_seconds={train_cfg.max_wall_seconds:g} ({left:.0f} s more after "
-                     f"{wall_time:.0f} s)")
-    return "; ".join(parts) if parts else "none (until Ctrl-C, which saves a checkpoint)"
-
-
-def budget_reached_message(name: str, train_cfg, iteration: int, samples: int, wall_time: float) -> str:
-    done = {"max_iterations": (iteration, f"iteration {iteration}"), "max_samples": (samples, f"{samples} samples"),
-            "max_wall_seconds": (wall_time, f"{wall_time:.0f} s of training")}
-    where = done[name][1]
-    more = {"max_iterations": f"train.max_iterations={iteration + 100} for 100 more iterations",
-            "max_samples": f"train.max_samples={samples + 1_000_000} for 1M more samples",
-            "max_wall_seconds": f"train.max_wall_seconds={wall_time + 600:.0f} for 10 more minutes"}[name]
-    return (f"nothing to train: train.{name}={train_cfg.get(name):g} is reached (the run is at {where}). Budgets "
-            f"are totals over the whole run, counted across resumes, not extra: pass e.g. {more}")
-
-
-# ----------------------------------------------------------------------------------- Hydra's run directory
-def resume_run_dir(target: str | os.PathLike) -> Path:
-    """The run directory of a ``resume=`` target: a run directory, its ``checkpoints/`` folder or a file in it."""
-    target = Path(target)
-    if target.is_file():
-        return target.parent.parent
-    return target.parent if target.name == "checkpoints" else target
-
-
-def _hydra_run_dir(run_dir, resume, default):
-    """hydra.run.dir: ``run_dir`` if set, else the resumed run's directory, else Hydra's timestamped default. So
-    Hydra's files (and train.log) land in the run's own directory and no stray ``outputs/...`` is made."""
-    if run_dir:
-        return str(run_dir)
-    if resume and Path(str(resume)).exists():
-        return str(resume_run_dir(str(resume)))
-    return default
-
-
-def _hydra_output_subdir(run_dir, resume):
-    """hydra.output_subdir: none when resuming or when ``run_dir`` already holds checkpoints (the run's
-    ``.hydra/`` records how it was started, and a resume or a refused start must not overwrite it)."""
-    if resume or (run_dir and (Path(str(run_dir)) / "checkpoints").is_dir()):
-        return None
-    return ".hydra"
-
-
-OmegaConf.register_new_resolver("mimic_run_dir", _hydra_run_dir, replace=True)
-OmegaConf.register_new_resolver("mimic_hydra_subdir", _hydra_output_subdir, replace=True)
-
-
-def register_configs() -> None:
-    """Store the schema as ``base_config`` and each task's as ``schema/task/<name>`` (idempotent: storing the same
-    name again replaces it)."""
-    store = ConfigStore.instance()
-    store.store(name="base_config", node=Config)
-    for name, schema in TASK_SCHEMAS.items():
-        store.store(group="schema/task", name=name, node=schema)
-
-
-register_configs()
