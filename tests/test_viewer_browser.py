@@ -1,7 +1,7 @@
 """scripts/view.py driven in a real headless browser: Chromium (the system's, e.g. Debian's ``chromium``) through
 Playwright, on a policy trained for one iteration. The character moves between two screenshots; Pause stops it
 (two screenshots equal where it is, the NR text unchanged); Restart, the clip and speed menus and Play respond.
-One screenshot is kept as ``benchmarks/viewer.png``.
+One screenshot of the shipped backflip is kept as ``benchmarks/viewer.png``.
 
 Slow (``pytest -m slow tests/test_viewer_browser.py``): it needs a browser outside the Python install
 (``apt-get install -y chromium``; ``MIMIC_CHROMIUM=<path>`` names another) and ``pip install -e ".[browser-test]"``;
@@ -29,6 +29,7 @@ sync_api = pytest.importorskip("playwright.sync_api", reason="the browser test n
 
 SCRIPT = PROJECT_ROOT / "scripts" / "view.py"
 SCREENSHOT = PROJECT_ROOT / "benchmarks" / "viewer.png"
+SHIPPED = "humanoid/backflip"  # the policy of the screenshot (assets/policies)
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 # Software WebGL (SwiftShader): the headless machines of CI have no GPU.
 CHROMIUM_ARGS = ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
@@ -74,8 +75,19 @@ def chromium():
 def viewer(chromium, tmp_path_factory):
     """The URL of scripts/view.py serving a run trained for one iteration; stopped with Ctrl-C afterwards."""
     run = write_run(tmp_path_factory.mktemp("viewer_browser") / "run", *RUN, train=True)
+    yield from serve(f"run={run}")
+
+
+@pytest.fixture(scope="module")
+def shipped_viewer(chromium):
+    """The URL of scripts/view.py serving the shipped backflip (assets/policies)."""
+    yield from serve(f"policy={SHIPPED}")
+
+
+def serve(target: str):
+    """scripts/view.py serving ``target`` (run= or policy=) on a free port: its URL, then Ctrl-C."""
     port = free_port()
-    process = subprocess.Popen([sys.executable, str(SCRIPT), f"run={run}", f"port={port}"], cwd=PROJECT_ROOT,
+    process = subprocess.Popen([sys.executable, str(SCRIPT), target, f"port={port}"], cwd=PROJECT_ROOT,
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     output, started = [], threading.Event()
 
@@ -99,25 +111,41 @@ def viewer(chromium, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def page(viewer, chromium):
+def browser(chromium):
     with sync_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
+        launched = playwright.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
         try:
-            tab = browser.new_page(viewport=VIEWPORT)
-            tab.goto(viewer)
-            status(tab)  # the panel is there: connected
-            notice = tab.locator("#webgl-software-rendering button")  # viser's note on software WebGL
-            try:
-                notice.click(timeout=10_000)
-            except sync_api.TimeoutError:
-                pass  # a machine with a GPU shows no such note
-            deadline = time.monotonic() + 60
-            while character_pixels(screenshot(tab)).sum() < MIN_CHARACTER_PIXELS:
-                assert time.monotonic() < deadline, "the character never appeared on the page"
-                tab.wait_for_timeout(500)
-            yield tab
+            yield launched
         finally:
-            browser.close()
+            launched.close()
+
+
+@pytest.fixture(scope="module")
+def page(viewer, browser):
+    tab = open_tab(browser, viewer)
+    yield tab
+    tab.close()
+
+
+def dismiss_software_webgl_note(tab, timeout_ms: int) -> None:
+    """Close viser's note on software WebGL, if it shows (a machine with a GPU shows none)."""
+    try:
+        tab.locator("#webgl-software-rendering button").click(timeout=timeout_ms)
+    except sync_api.TimeoutError:
+        pass
+
+
+def open_tab(browser, url: str):
+    """A browser tab on the viewer at ``url``, once the character is on screen."""
+    tab = browser.new_page(viewport=VIEWPORT)
+    tab.goto(url)
+    status(tab)  # the panel is there: connected
+    dismiss_software_webgl_note(tab, timeout_ms=10_000)
+    deadline = time.monotonic() + 60
+    while character_pixels(screenshot(tab)).sum() < MIN_CHARACTER_PIXELS:
+        assert time.monotonic() < deadline, "the character never appeared on the page"
+        tab.wait_for_timeout(500)
+    return tab
 
 
 def screenshot(tab) -> np.ndarray:
@@ -157,8 +185,6 @@ def test_the_character_moves_and_the_controls_respond(page):
     moved = (np.abs(first.astype(int) - second.astype(int)).max(-1) > 30) & where
     assert moved.sum() > 300, f"only {moved.sum()} pixels of the character changed in 1.5 s"
     assert first_status != second_status  # the live NR and the step count go on
-    SCREENSHOT.parent.mkdir(exist_ok=True)
-    SCREENSHOT.write_bytes(page.screenshot())
 
     page.get_by_role("button", name="Pause").click()
     page.get_by_role("button", name="Play").wait_for()
@@ -181,3 +207,18 @@ def test_the_character_moves_and_the_controls_respond(page):
     page.get_by_role("button", name="Play").click()
     page.get_by_role("button", name="Pause").wait_for()
     wait_for_status(page, r"(?m)step [1-9]\d* / .*, clip run, 2x$")  # playing again: no ", paused"
+
+
+def test_a_shipped_policy_plays_in_the_viewer(shipped_viewer, browser):
+    """The shipped backflip in the page, mid-flip: the screenshot of benchmarks/viewer.png."""
+    tab = open_tab(browser, shipped_viewer)
+    wait_for_status(tab, r"step 1[2-9] / ", timeout_s=60)  # the pause lands in the first flip's flight
+    tab.get_by_role("button", name="Pause").click()
+    tab.get_by_role("button", name="Play").wait_for()
+    wait_for_status(tab, r", paused")
+    dismiss_software_webgl_note(tab, timeout_ms=2_000)
+    tab.wait_for_timeout(500)
+    assert character_pixels(screenshot(tab)).sum() >= MIN_CHARACTER_PIXELS
+    SCREENSHOT.parent.mkdir(exist_ok=True)
+    SCREENSHOT.write_bytes(tab.screenshot())
+    tab.close()
