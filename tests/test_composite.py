@@ -1,4 +1,4 @@
-"""Composite policy (issue 19): Boltzmann weights and action selection against hand-computed numbers, the experts'
+"""Composite policy (DeepMimic sec. 8): Boltzmann weights and action selection against hand-computed numbers, the experts'
 clocks, each expert's observation exactly as its own training env builds it, a push, and a composite of two tiny
 freshly saved runs (walk, getup) built from a conf/composite-style yaml, stepped, replayed and refused when its
 experts do not fit together."""

@@ -28,7 +28,7 @@ SCRIPT = PROJECT_ROOT / "scripts" / "export.py"
 RUN = ["env.num_envs=2", "train.steps_per_env=8", "train.max_iterations=1", "train.eval_every=0",
        "train.log_every=0", "train.checkpoint_every=1", "algo.actor_hidden=[64]", "algo.critic_hidden=[16]",
        "algo.num_epochs=1", "algo.num_minibatches=1", "algo.actor_out_init=0.3", "algo.hidden_precision=float32"]
-TOLERANCE = 1e-5  # issue 20: onnxruntime within 1e-5 of PyTorch
+TOLERANCE = 1e-5  # onnxruntime within 1e-5 of PyTorch
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Runs that cannot be lost or silently corrupted (issue 17).
+"""Runs that cannot be lost or silently corrupted.
 
 * a resumed run takes its config from the run; the command line may change only ``RESUME_SAFE_KEYS``;
 * budgets are totals across resumes, and one already reached is an error that says so;

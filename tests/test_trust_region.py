@@ -1,4 +1,4 @@
-"""PPO stays in its trust region on the humanoid walk at the default settings (issue 14, part 3).
+"""PPO stays in its trust region on the humanoid walk at the default settings.
 
 Before the fix the first update of a fresh run had KL 11.8-21.3 and clip fraction 0.88 and the next batch's reward
 was half the first's (0.51 -> 0.23): the observation normaliser's first statistics changed the policy between

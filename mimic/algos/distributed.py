@@ -12,7 +12,7 @@ stay identical, bit for bit, without ever sending weights after the start:
 - the KL that steers the adaptive actor lr is averaged before it is used, so every rank takes the same lr decision.
 
 ``SingleProcess`` is what a run without torchrun gets: every collective is the identity, so the single-process
-code path computes exactly what it computed before this module existed.
+code path computes exactly what a run without this module would.
 """
 
 from __future__ import annotations
