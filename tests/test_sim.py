@@ -429,9 +429,9 @@ def test_worlds_graph_replay_equals_eager_steps():
 
 
 def test_bare_stepping_steps_mujoco_alone():
-    """mimic.bench.bare_stepping (the benchmarks' ceiling) advances every shard's MuJoCo time and nothing of mimic:
+    """mimic.envs.sim.bare_stepping (the benchmarks' ceiling) advances every shard's MuJoCo time and nothing of mimic:
     the Newton state the env reads stays where it was."""
-    from mimic.bench import bare_stepping as module
+    from mimic.envs.sim import bare_stepping as module
 
     sim = make(3, shard_size=2)
     before = sim.get_state().clone()

@@ -5,5 +5,4 @@
 * :mod:`mimic.bench.launch` — training a list of runs, each ``scripts/train.py`` in its own process.
 * :mod:`mimic.bench.skills` — Table 2's report: every run scored under both imitation rewards, the paper beside it.
 * :mod:`mimic.bench.pack` — results packed for the trip back from a lent machine, in files of a bounded size.
-* :mod:`mimic.bench.bare_stepping` — the ceiling: the simulator's own physics model stepped bare.
 """

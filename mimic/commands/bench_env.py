@@ -13,7 +13,7 @@ import time
 
 import torch
 
-from mimic.bench.bare_stepping import bare_stepping_rate
+from mimic.envs.sim.bare_stepping import bare_stepping_rate
 from mimic.cli import run_program
 from mimic.envs.factory import make_env
 

@@ -16,13 +16,13 @@ import argparse
 import math
 import time
 
-import mujoco
 import torch
 
 from mimic.cli import run_program
 from mimic.config import SIM_LAYOUTS, EnvCfg
 from mimic.envs.character import load_character
 from mimic.envs.sim import Simulator
+from mimic.envs.sim.bare_stepping import raw_mj_step_seconds
 from mimic.motion.rotations import quat_from_rotvec
 
 
@@ -56,20 +56,6 @@ def time_simulator(sim: Simulator, ch, steps: int) -> tuple[float, torch.Tensor]
         sim.ground_contacts()
     sync()
     return (time.perf_counter() - t0) / steps, sim.get_state().root_pos[:, 2]
-
-
-def time_raw(sim: Simulator, steps: int) -> float:
-    """mj_step on copies of the simulator's MjData (same models, same ctrl), substeps per policy step."""
-    copies = []
-    for shard in sim.backend.shards:
-        data = mujoco.MjData(shard.mj_model)
-        data.qpos[:], data.qvel[:], data.ctrl[:] = shard.mj_data.qpos, shard.mj_data.qvel, shard.mj_data.ctrl
-        copies.append((shard.mj_model, data))
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        for model, data in copies:
-            mujoco.mj_step(model, data, nstep=sim.substeps)
-    return (time.perf_counter() - t0) / steps
 
 
 def breakdown(sim: Simulator, steps: int) -> dict[str, float]:
@@ -120,7 +106,7 @@ def _run(argv: list[str]) -> None:
         per_step, root_z = time_simulator(sim, ch, steps)
         line = f"{n:>6} {init:>7.1f} {1e3 * per_step:>8.2f} {n / per_step:>9.0f}"
         if sim.layout == "one_world":
-            raw = time_raw(sim, steps)
+            raw = raw_mj_step_seconds(sim, steps)
             line += f" {1e3 * raw:>7.2f} {n / raw:>11.0f} {raw / per_step:>6.2f}"
         print(line + f"  {root_z.min().item():.2f}", flush=True)
         if sim.layout == "one_world":

@@ -42,3 +42,20 @@ def bare_stepping_rate(sim: Simulator, steps: int) -> tuple[float, str]:
     wp.synchronize_device(device)
     name = "bare Newton+MuJoCo-Warp" + (" (graph)" if graph is not None else " (eager)")
     return steps * sim.num_envs / (time.perf_counter() - t), name
+
+
+def raw_mj_step_seconds(sim: Simulator, steps: int) -> float:
+    """Seconds per policy step of mj_step on copies of the CPU simulator's MjData (same models, same ctrl), substeps
+    steps each: the C library's own rate, without anything of mimic."""
+    import mujoco
+
+    copies = []
+    for shard in sim.backend.shards:
+        data = mujoco.MjData(shard.mj_model)
+        data.qpos[:], data.qvel[:], data.ctrl[:] = shard.mj_data.qpos, shard.mj_data.qvel, shard.mj_data.ctrl
+        copies.append((shard.mj_model, data))
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        for model, data in copies:
+            mujoco.mj_step(model, data, nstep=sim.substeps)
+    return (time.perf_counter() - t0) / steps
