@@ -16,9 +16,9 @@ state, while the other ranks start their envs from a reset with fresh RNG stream
 Safety: a resumed run must have the run's own config (``mimic.config.resume_differences``: only the keys of
 ``RESUME_SAFE_KEYS`` may differ); budgets are totals over the whole run, and a run asked to train past a budget it
 has already reached raises ``BudgetReached``. Checkpoints are written every ``checkpoint_every`` iterations and every
-``checkpoint_every_s`` seconds. Training stops with ``NonFiniteError`` (nothing saved from that iteration, the last
-good checkpoint kept) when a batch, a loss or the parameters turn non-finite. Messages go to the ``mimic.train``
-logger (printed with tqdm when no logging is configured).
+``checkpoint_every_s`` seconds (``mimic.algos.checkpoint_cadence``). Training stops with ``NonFiniteError``
+(nothing saved from that iteration, the last good checkpoint kept) when a batch, a loss or the parameters turn
+non-finite. Messages go to the ``mimic.train`` logger (printed with tqdm when no logging is configured).
 
 The caller's config is left as it was: the trainer works on a copy (``trainer.cfg``), in which it resolves
 ``algo.hidden_precision: auto`` to what this machine computes in.
@@ -31,8 +31,6 @@ import logging
 import math
 import os
 import random
-import signal
-import threading
 import time
 import warnings
 from collections.abc import Callable
@@ -42,8 +40,8 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 from torchrl.envs import EnvBase
-from tqdm.auto import tqdm
 
+from mimic.algos import progress as text
 from mimic.algos.checkpoint import (
     CheckpointError,
     capture_rng,
@@ -53,10 +51,13 @@ from mimic.algos.checkpoint import (
     save_checkpoint,
     set_aside_newer,
 )
+from mimic.algos.checkpoint_cadence import CheckpointCadence
 from mimic.algos.distributed import SingleProcess, agreed_choice, mean_over_ranks, update_normalizer
 from mimic.algos.encoders import heightmap_input
-from mimic.algos.background_eval import BackgroundEvaluator, EvaluationWorkerError
+from mimic.algos.eval_schedule import EvaluationSchedule
 from mimic.algos.evaluate import evaluate
+from mimic.algos.finite_guard import check_batch, check_parameters
+from mimic.algos.interrupt import StopOnCtrlC
 from mimic.algos.logger import RunLogger
 from mimic.algos.networks import OBS_KEY, build_actor_critic, hidden_layers_in_bf16
 from mimic.algos.ppo import PPOUpdater, compute_advantages, make_loss, make_optimizer
@@ -66,11 +67,10 @@ from mimic.config import (
     HiddenPrecision,
     budget_reached,
     budget_reached_message,
-    budget_text,
     resume_differences,
     validate_config,
 )
-from mimic.errors import Aborted, BudgetReached, ConfigError, NonFiniteError
+from mimic.errors import BudgetReached, ConfigError, NonFiniteError
 
 log = logging.getLogger("mimic.train")
 EnvFn = Callable[..., EnvBase]  # env_fn(num_envs=..., eval_mode=..., seed=...) -> EnvBase
@@ -112,82 +112,47 @@ class Trainer:
         run_dir: where logs and checkpoints go; default ``cfg.run_dir``, else the resumed run's directory.
         progress: show a tqdm bar (rank 0 only).
         ctx: the distributed context (``mimic.algos.distributed.init_distributed()``); default: one process.
+        resume: what ``resolve_resume(cfg.resume)`` returned (and, optionally, the list of newer checkpoints it
+            skipped), when the caller has loaded it already.
     """
 
     def __init__(self, cfg, env_fn: EnvFn, run_dir: str | os.PathLike | None = None, progress: bool = True,
                  ctx: SingleProcess | None = None, resume: tuple | None = None):
-        """``resume``: what ``resolve_resume(cfg.resume)`` returned (and, optionally, the list of newer checkpoints
-        it skipped), when the caller has loaded it already."""
         validate_config(cfg)
         # A copy: the trainer writes resolved values into its config (and saves that one), not into the caller's.
         cfg = self.cfg = copy.deepcopy(cfg)
         self.env_fn = env_fn
         self.ctx = ctx or SingleProcess()
         self.progress = progress and self.ctx.is_main
-        resume_state = None
-        resumed_dir = None
+        resume_state = resumed_dir = None
         self.resumed_from: Path | None = None
         rejected: list[Path] = []
         if cfg.resume:
-            ckpt_path, resumed_dir, resume_state, *skipped = resume or resolve_resume(
+            self.resumed_from, resumed_dir, resume_state, *skipped = resume or resolve_resume(
                 cfg.resume, map_location="cpu", skipped=rejected)
             rejected = list(skipped[0]) if skipped else rejected
-            self.resumed_from = ckpt_path
             diff = resume_differences(resume_state["config"], cfg)
             if diff:
                 raise ConfigError(f"resume={cfg.resume}: a resumed run keeps the run's own config (only "
                                   "mimic.config.RESUME_SAFE_KEYS may change), but " + "; ".join(diff))
-        run_dir = run_dir or cfg.run_dir or resumed_dir
-        if run_dir is None:
-            raise ValueError("Trainer needs a run directory: pass run_dir, set cfg.run_dir, or resume a run")
-        self.run_dir = Path(run_dir)
-        if resume_state is None and list_checkpoints(self.run_dir):
-            raise CheckpointError(
-                f"{self.run_dir} already holds checkpoints; pass resume={self.run_dir} to continue that run "
-                "or choose another run_dir"
-            )
-        if self.ctx.is_main:
-            self.run_dir.mkdir(parents=True, exist_ok=True)
-        if resume_state is not None and self.ctx.is_main and Path(resumed_dir).resolve() == self.run_dir.resolve():
-            for moved in set_aside_newer(self.run_dir, int(resume_state["iteration"]), rejected):
-                why = "it could not be used" if moved.suffix == ".rejected" else "the resume starts from an older one"
-                self._say(f"set aside {moved.name} ({why}): the run continues from {ckpt_path.name}", logging.WARNING)
+        self.run_dir = self._open_run_dir(run_dir or cfg.run_dir or resumed_dir, resume_state, resumed_dir, rejected)
 
         rank_seed = int(cfg.seed) + self.ctx.rank
         seed_everything(rank_seed)
         # Decaying states reach denormal floats, which made CPU physics steps ~5x slower.
         torch.set_flush_denormal(True)
         t_build = time.perf_counter()
-        self._say(f"building {cfg.env.num_envs} training envs of {self._problem()} on {cfg.env.device} ...")
+        self._say(f"building {cfg.env.num_envs} training envs of {text.problem_name(cfg)} on {cfg.env.device} ...")
         self.env = env_fn(num_envs=cfg.env.num_envs, eval_mode=False, seed=rank_seed)
         self._say(f"built the training envs in {time.perf_counter() - t_build:.1f} s")
         self.device = self.env.device
-        self.num_envs = int(self.env.batch_size.numel())
         self.steps_per_env = int(cfg.train.steps_per_env)
-        obs_dim = self.env.observation_spec[OBS_KEY].shape[-1]
-        action_dim = self.env.action_spec.shape[-1]
-        # `auto` becomes what this machine resolves it to, so that the checkpoint's config makes replay and
-        # evaluation elsewhere compute the policy in the precision it was trained in.
-        cfg.algo.hidden_precision = (HiddenPrecision.bfloat16 if hidden_layers_in_bf16(
-            cfg.algo.hidden_precision, self.device) else HiddenPrecision.float32)
-        self.actor, self.critic, self.normalizer = build_actor_critic(
-            obs_dim, action_dim, cfg.algo, action_spec=self.env.action_spec, device=self.device,
-            heightmap=heightmap_input(self.env),
-        )
-        self.loss = make_loss(self.actor, self.critic, cfg.algo)
-        self.optimizer = make_optimizer(self.actor, self.critic, cfg.algo)
-        self.updater = PPOUpdater(self.actor, self.critic, self.loss, self.optimizer, cfg.algo, ctx=self.ctx)
-        self.rollouts = Rollouts(self.env, self.actor, self.steps_per_env)
+        self._build_learner()
         self.eval_env: EnvBase | None = None
-        self.background_eval: BackgroundEvaluator | None = None
-        self._eval_due = False  # an evaluation is due and waits for the background worker to be free
-        self._eval_samples: dict[int, int] = {}  # iteration handed to the worker -> its sample count
-        self._background_failed = False
 
         self.iteration = 0
         self.samples = 0
         self.wall_time = 0.0  # training seconds of the run, across resumes
-        self._stop_requested = False
         self._saved_iteration = -1
         self.last_checkpoint: Path | None = None  # newest checkpoint of this run written or resumed from
         self.last_save_seconds = math.nan  # how long the last checkpoint took to write (and verify)
@@ -208,6 +173,46 @@ class Trainer:
             )
             with open(self.run_dir / "config.yaml", "w") as f:
                 f.write(OmegaConf.to_yaml(OmegaConf.create(config_to_container(cfg))))
+
+    @property
+    def num_envs(self) -> int:
+        return int(self.env.batch_size.numel())
+
+    def _open_run_dir(self, run_dir, resume_state: dict | None, resumed_dir, rejected: list[Path]) -> Path:
+        """The run's directory, made (rank 0); a new run may not start over another run's checkpoints, and a
+        resume in the run's own directory sets aside the checkpoints newer than the one it continues from."""
+        if not run_dir:
+            raise ValueError("Trainer needs a run directory: pass run_dir, set cfg.run_dir, or resume a run")
+        run_dir = Path(run_dir)
+        if resume_state is None and list_checkpoints(run_dir):
+            raise CheckpointError(f"{run_dir} already holds checkpoints; pass resume={run_dir} to continue that run "
+                                  "or choose another run_dir")
+        if not self.ctx.is_main:
+            return run_dir
+        run_dir.mkdir(parents=True, exist_ok=True)
+        if resume_state is not None and Path(resumed_dir).resolve() == run_dir.resolve():
+            for moved in set_aside_newer(run_dir, int(resume_state["iteration"]), rejected):
+                why = "it could not be used" if moved.suffix == ".rejected" else "the resume starts from an older one"
+                self._say(f"set aside {moved.name} ({why}): the run continues from {self.resumed_from.name}",
+                          logging.WARNING)
+        return run_dir
+
+    def _build_learner(self) -> None:
+        cfg = self.cfg
+        obs_dim = self.env.observation_spec[OBS_KEY].shape[-1]
+        action_dim = self.env.action_spec.shape[-1]
+        # `auto` becomes what this machine resolves it to, so that the checkpoint's config makes replay and
+        # evaluation elsewhere compute the policy in the precision it was trained in.
+        cfg.algo.hidden_precision = (HiddenPrecision.bfloat16 if hidden_layers_in_bf16(
+            cfg.algo.hidden_precision, self.device) else HiddenPrecision.float32)
+        self.actor, self.critic, self.normalizer = build_actor_critic(
+            obs_dim, action_dim, cfg.algo, action_spec=self.env.action_spec, device=self.device,
+            heightmap=heightmap_input(self.env),
+        )
+        self.loss = make_loss(self.actor, self.critic, cfg.algo)
+        self.optimizer = make_optimizer(self.actor, self.critic, cfg.algo)
+        self.updater = PPOUpdater(self.actor, self.critic, self.loss, self.optimizer, cfg.algo, ctx=self.ctx)
+        self.rollouts = Rollouts(self.env, self.actor, self.steps_per_env)
 
     # ----------------------------------------------------------------------------------------------- state
     def state_dict(self) -> dict:
@@ -261,46 +266,15 @@ class Trainer:
         log.debug("wrote %s in %.3f s", path.name, self.last_save_seconds)
         return path
 
-    # ------------------------------------------------------------------------------------------- messages
     def _say(self, message: str, level: int = logging.INFO) -> None:
-        """A message for the user (rank 0): to the ``mimic.train`` logger, or printed when logging is not set up."""
-        if not self.ctx.is_main:
-            return
-        if log.hasHandlers():
-            log.log(level, message)
-        else:
-            tqdm.write(message)
-
-    def _problem(self) -> str:
-        character = (self.cfg.get("character") or {}).get("name", "?")
-        skill = (self.cfg.get("skill") or {}).get("name", "?")
-        return f"{character} ({skill})"
-
-    def _last_checkpoint_text(self) -> str:
-        if self.last_checkpoint is None:
-            return "no checkpoint was written"
-        return f"the last checkpoint is {self.last_checkpoint} (iteration {self._saved_iteration})"
-
-    def _check_batch(self, data) -> None:
-        """Refuse to learn from (or fill the normaliser with) a batch that holds NaN or infinity."""
-        keys = [k for k in (OBS_KEY, "action", self.loss.tensor_keys.sample_log_prob, ("next", "reward"))
-                if k in data.keys(include_nested=True)]
-        ok = torch.stack([torch.isfinite(data[k]).all() for k in keys])
-        if not bool(ok.all()):
-            bad = [str(k) for k, good in zip(keys, ok.tolist()) if not good]
-            raise NonFiniteError(f"the collected batch holds non-finite {', '.join(bad)}")
-
-    def _check_parameters(self) -> None:
-        """Refuse to go on with NaN / inf parameters (screened by their sums: ~0.3 ms at 1024-512 on a CPU)."""
-        named = [(f"actor.{k}", v) for k, v in self.actor.named_parameters()]
-        named += [(f"critic.{k}", v) for k, v in self.critic.named_parameters()]
-        if bool(torch.isfinite(torch.stack([v.detach().sum() for _, v in named])).all()):
-            return
-        bad = [k for k, v in named if not bool(torch.isfinite(v).all())]
-        if bad:
-            raise NonFiniteError(f"parameters turned non-finite in the PPO update: {', '.join(bad[:4])}")
+        """A message for the user, from rank 0 only."""
+        if self.ctx.is_main:
+            text.say(message, level)
 
     # ------------------------------------------------------------------------------------------ iteration
+    def _check_batch(self, data) -> None:
+        check_batch(data, (OBS_KEY, "action", self.loss.tensor_keys.sample_log_prob, ("next", "reward")))
+
     def _episode_stats(self, data) -> dict[str, float]:
         """Mean reward per step of the batch, and of the episodes that ended in it (counted by the rollout's
         transforms, so also those that started in an earlier batch): how many, their mean length and return, and
@@ -365,7 +339,7 @@ class Trainer:
         # log-probabilities the rollout stored are pi_old's); the batch's statistics enter only afterwards.
         compute_advantages(self.loss, data)
         losses = self.updater.update(data)
-        self._check_parameters()
+        check_parameters({"actor": self.actor, "critic": self.critic})
         update_normalizer(self.normalizer, data[OBS_KEY], self.ctx)
         t2 = time.perf_counter()
         frames = data.numel() * self.ctx.world_size
@@ -398,146 +372,73 @@ class Trainer:
         restore_rng(rng)
         return {f"eval_{k}": v for k, v in result.items()}
 
-    def _evaluates_in_background(self) -> bool:
-        if self._background_failed:
-            return False
-        choice = self.cfg.train.get("eval_in_background")
-        return bool(self.device.type == "cuda" if choice is None else choice)
-
-    def _evaluate_in_background(self, metrics: dict, due: bool, final: bool = False) -> float | None:
-        """:meth:`_background_evaluation`; a failed worker is reported and the run goes on evaluating in process
-        (a long run should not die of its evaluation)."""
-        t_eval = time.perf_counter()
-        try:
-            return self._background_evaluation(due, final)
-        except EvaluationWorkerError as exc:
-            self._say(f"{exc}\nevaluating in this process from now on", logging.WARNING)
-            self._background_failed = True
-            self.background_eval.close()
-            self.background_eval = None
-            self._eval_samples.clear()
-            if not (due or self._eval_due or final):
-                return None
-            self._eval_due = False
-            result = self.evaluate()
-            if final and self.logger is not None:
-                self.logger.amend(self.iteration, {**result, "eval_iteration": self.iteration}, step=self.samples)
-            else:
-                metrics.update(result, eval_iteration=self.iteration)
-            return result["eval_nr"]
-        finally:
-            metrics["time_eval_s"] = time.perf_counter() - t_eval  # what training waited for
-
-    def _background_evaluation(self, due: bool, final: bool = False) -> float | None:
-        """Hand the worker the weights when an evaluation is due and it is free (``final``: wait for what is in
-        flight, run the due one and stop the worker); write each finished evaluation into the log row of the
-        iteration it measured, as an in-process evaluation would. Returns the newest NR, or None."""
-        if self.background_eval is None:
-            self._say(f"starting the evaluation process ({self.cfg.train.eval_episodes} envs) ...")
-            self.background_eval = BackgroundEvaluator(self.env_fn, self.actor, int(self.cfg.train.eval_episodes),
-                                                       int(self.cfg.seed) + 1)
-        self._eval_due |= due
-        done = []
-        if final and self._eval_due and self.background_eval.busy:
-            done += self.background_eval.wait()  # the run's last evaluation must not be skipped
-        if self._eval_due and self.background_eval.submit(self.iteration, self.actor):
-            self._eval_due = False
-            self._eval_samples[self.iteration] = self.samples
-        done += self.background_eval.finish() if final else self.background_eval.poll()
-        for iteration, result, seconds in done:
-            row = {f"eval_{k}": v for k, v in result.items()}
-            row.update(eval_iteration=iteration, time_eval_worker_s=seconds)
-            if self.logger is not None:
-                self.logger.amend(iteration, row, step=self._eval_samples.pop(iteration))
-        return done[-1][1]["nr"] if done else None
-
     # ------------------------------------------------------------------------------------------------ loop
-    def _should_stop(self) -> str | None:
-        """The stop reason, agreed by all ranks (a rank that stops alone would leave the others waiting)."""
-        reason = self._local_stop_reason()
-        return _STOP_REASONS[agreed_choice(_STOP_REASONS.index(reason), self.ctx)]
-
-    def _local_stop_reason(self) -> str | None:
-        if self._stop_requested:
-            return "interrupted"
-        return budget_reached(self.cfg.train, self.iteration, self.samples, self.wall_time)
-
-    def _on_sigint(self, signum, frame):
-        if self._stop_requested:
-            raise Aborted(f"second Ctrl-C: stopped at once, without saving iteration {self.iteration}; "
-                          f"{self._last_checkpoint_text()}")
-        self._stop_requested = True
-        self._say("Ctrl-C: finishing this iteration and saving a checkpoint (press again to abort without saving)")
-
     def run(self) -> dict:
         """Train until a stop condition (or Ctrl-C); returns the last iteration's metrics with ``stop_reason``."""
         t = self.cfg.train
-        previous_handler = None
-        if threading.current_thread() is threading.main_thread():
-            previous_handler = signal.signal(signal.SIGINT, self._on_sigint)
         per_iteration = self.ctx.world_size * self.num_envs * self.steps_per_env
-        # An empty normaliser costs one batch first (warm_up_normalizer), counted in the samples.
-        warm_up = per_iteration if float(self.normalizer.count) == 0 else 0
-        total = t.max_samples or (t.max_iterations * per_iteration + warm_up if t.max_iterations else None)
-        bar = tqdm(total=total, initial=self.samples, unit="samples", unit_scale=True, disable=not self.progress,
-                   dynamic_ncols=True)
+        fills_normalizer = float(self.normalizer.count) == 0  # one batch first: warm_up_normalizer
+        bar = text.ProgressBar(text.samples_total(t, per_iteration, fills_normalizer), self.samples, self.progress)
+        evaluations = EvaluationSchedule(t, self.device, self.evaluate, self.env_fn, self.actor,
+                                         int(self.cfg.seed) + 1, self.logger, self._say)
         last: dict = {}
-        last_nr = math.nan
-        reason = self._should_stop()
-        every_s = t.get("checkpoint_every_s")
-        try:
-            if reason is not None and reason != "interrupted":
-                raise BudgetReached(budget_reached_message(reason, t, self.iteration, self.samples, self.wall_time))
-            self._say(("budgets (totals over the whole run, not extra): " if self.resumed_from else "budget: ")
-                      + budget_text(t, self.iteration, self.samples, self.wall_time))
-            self._last_save_clock = time.monotonic()
-            if reason is None and float(self.normalizer.count) == 0:
-                self._say(f"collecting one batch ({per_iteration} samples) to fill the observation normaliser ...")
-                self._guarded(self.warm_up_normalizer)
-            while reason is None:
-                metrics = self._guarded(self.train_iteration)
-                due = bool(t.eval_every) and self.iteration % t.eval_every == 0 and self.ctx.is_main
-                if self.ctx.is_main and self._evaluates_in_background() and (due or self.background_eval):
-                    nr = self._evaluate_in_background(metrics, due)
-                    last_nr = last_nr if nr is None else nr
-                elif due:
-                    t_eval = time.perf_counter()
-                    metrics.update(self.evaluate())
-                    metrics["eval_iteration"] = self.iteration
-                    metrics["time_eval_s"] = time.perf_counter() - t_eval
-                    last_nr = metrics["eval_nr"]
-                if self.logger is not None:
-                    self.logger.log(metrics, step=self.samples)
-                last = metrics
-                bar.update(metrics["samples"] - bar.n)
-                bar.set_postfix(it=self.iteration, sps=f"{metrics['samples_per_s']:.0f}",
-                                reward=f"{metrics['reward_mean']:.3f}", NR=f"{last_nr:.3f}")
-                if t.log_every and self.iteration % t.log_every == 0 and self.ctx.is_main:
-                    self._say(self._summary_line(metrics))
-                if ((t.checkpoint_every and self.iteration % t.checkpoint_every == 0)
-                        or (every_s and time.monotonic() - self._last_save_clock >= every_s)):
+        with self._stop_on_ctrl_c() as ctrl_c:
+            try:
+                reason = self._stop_reason(ctrl_c)
+                if reason is not None and reason != "interrupted":
+                    raise BudgetReached(budget_reached_message(reason, t, self.iteration, self.samples,
+                                                               self.wall_time))
+                self._say(text.budget_line(t, self.resumed_from is not None, self.iteration, self.samples,
+                                           self.wall_time))
+                cadence = CheckpointCadence(t.checkpoint_every, t.get("checkpoint_every_s"))
+                if reason is None and fills_normalizer:
+                    self._say(f"collecting one batch ({per_iteration} samples) to fill the observation normaliser ...")
+                    self._guarded(self.warm_up_normalizer)
+                while reason is None:
+                    metrics = self._guarded(self.train_iteration)
+                    if self.ctx.is_main:
+                        evaluations.after_iteration(metrics, self.iteration, self.samples)
+                    if self.logger is not None:
+                        self.logger.log(metrics, step=self.samples)
+                    last = metrics
+                    bar.show(metrics, evaluations.last_nr)
+                    if t.log_every and self.iteration % t.log_every == 0:
+                        self._say(text.iteration_line(metrics))
+                    if cadence.due(self.iteration):
+                        self._guarded(self.save, saving=True)
+                        cadence.saved()
+                    reason = self._stop_reason(ctrl_c)
+                evaluations.finish(self.iteration, self.samples)
+                if self._saved_iteration != self.iteration:
                     self._guarded(self.save, saving=True)
-                    self._last_save_clock = time.monotonic()
-                reason = self._should_stop()
-            if self.background_eval is not None and (self.background_eval.busy or self._eval_due):
-                nr = self._evaluate_in_background({}, due=False, final=True)
-                last_nr = last_nr if nr is None else nr
-            if self._saved_iteration != self.iteration:
-                self._guarded(self.save, saving=True)
-            self.ctx.barrier()  # the run ends on every rank once rank 0's last checkpoint is on disk
-        finally:
-            bar.close()
-            if self.logger is not None:
-                self.logger.close()
-            if self.background_eval is not None:
-                self.background_eval.close()
-            if previous_handler is not None:
-                signal.signal(signal.SIGINT, previous_handler)
+                self.ctx.barrier()  # the run ends on every rank once rank 0's last checkpoint is on disk
+            finally:
+                bar.close()
+                if self.logger is not None:
+                    self.logger.close()
+                evaluations.close()
         if reason == "interrupted":
             self._say(f"stopped by Ctrl-C at iteration {self.iteration}; checkpoint in {self.run_dir}")
+        nr = evaluations.last_nr
         return {**last, "stop_reason": reason, "iteration": self.iteration, "samples": self.samples,
-                "wall_s": self.wall_time, "eval_nr": last_nr if not math.isnan(last_nr) else last.get("eval_nr"),
+                "wall_s": self.wall_time, "eval_nr": last.get("eval_nr") if math.isnan(nr) else nr,
                 "checkpoint": None if self.last_checkpoint is None else str(self.last_checkpoint)}
+
+    def _stop_reason(self, ctrl_c: StopOnCtrlC) -> str | None:
+        """Ctrl-C or a reached budget, agreed by all ranks (a rank that stops alone would leave the others waiting)."""
+        reason = "interrupted" if ctrl_c.requested else budget_reached(self.cfg.train, self.iteration, self.samples,
+                                                                        self.wall_time)
+        return _STOP_REASONS[agreed_choice(_STOP_REASONS.index(reason), self.ctx)]
+
+    def _stop_on_ctrl_c(self) -> StopOnCtrlC:
+        return StopOnCtrlC(
+            on_request=lambda: self._say("Ctrl-C: finishing this iteration and saving a checkpoint (press again to "
+                                         "abort without saving)"),
+            abort_message=lambda: (f"second Ctrl-C: stopped at once, without saving iteration {self.iteration}; "
+                                   f"{self._last_checkpoint_text()}"))
+
+    def _last_checkpoint_text(self) -> str:
+        return text.last_checkpoint_text(self.last_checkpoint, self._saved_iteration)
 
     def _guarded(self, step: Callable, saving: bool = False):
         """``step()``, with a non-finite batch / loss / parameter turned into an error that says what was kept."""
@@ -550,24 +451,8 @@ class Trainer:
 
     def final_summary(self, result: dict) -> str:
         """What a run ends with: where it is, why it stopped, its last numbers and checkpoint."""
-        parts = [f"run directory {self.run_dir}",
-                 f"stopped ({result.get('stop_reason')}) at iteration {self.iteration}, {self.samples} samples, "
-                 f"{self.wall_time:.1f} s of training"]
-        if "reward_mean" in result:
-            parts.append(f"reward {result['reward_mean']:.4f}, episode length {result['episode_length_mean']:.1f}")
-        if result.get("eval_nr") is not None and not math.isnan(result["eval_nr"]):
-            parts.append(f"last evaluation NR {result['eval_nr']:.3f}")
-        parts.append(f"checkpoint {self.last_checkpoint}" if self.last_checkpoint else "no checkpoint")
-        return " | ".join(parts)
-
-    def _summary_line(self, m: dict) -> str:
-        parts = [f"it {m['iteration']}", f"samples {m['samples']}", f"{m['samples_per_s']:.0f}/s",
-                 f"reward {m['reward_mean']:.4f}", f"ep_len {m['episode_length_mean']:.1f}",
-                 f"ET {m['terminated_fraction']:.2f}", f"kl {m['kl']:.4f}",
-                 f"clip {m['clip_fraction']:.3f}", f"EV {m['explained_variance']:.3f}"]
-        if "eval_nr" in m:
-            parts.append(f"NR {m['eval_nr']:.3f}")
-        return " | ".join(parts)
+        return text.final_summary(self.run_dir, result, self.iteration, self.samples, self.wall_time,
+                                  self.last_checkpoint)
 
     def close(self) -> None:
         """Close the training env (through the rollouts' wrapper of it) and the eval env."""
