@@ -27,7 +27,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mimic.cli import one_line_errors, remove_empty_run_dir, run_logging, take_debug_flag  # noqa: E402
-from mimic.errors import Aborted, BudgetReached  # noqa: E402
+from mimic.errors import Aborted  # noqa: E402
 
 # Ranks other than 0 must not write Hydra's output directory (.hydra/, the job log): point it at the launch
 # directory, which exists, and switch its files off. Hydra lets the last of repeated overrides win.
@@ -41,14 +41,15 @@ def train(cfg) -> float | None:
 
 
 def _train(cfg) -> float | None:
-    import copy
+    """Each check once, before what it protects (``mimic.algos.run_start``); the trainer is told (``checked=True``)
+    and checks none of it again."""
     import functools
     import logging
 
     from hydra.core.hydra_config import HydraConfig
 
-    from mimic import CONF_DIR
-    from mimic.config import config_for_resume, resume_run_dir, validate_config
+    from mimic.algos.run_start import check_resume_target
+    from mimic.config import resume_run_dir, validate_config
 
     log = logging.getLogger("mimic.train")
     hydra_cfg = HydraConfig.get()
@@ -59,41 +60,32 @@ def _train(cfg) -> float | None:
     run_log = trainer = ctx = None
     started = finished = False
     try:
-        validate_config(cfg)  # before anything is built: values where declared, unknown keys (`+env.num_env=3`)
-        if rank == 0 and cfg.resume and not Path(cfg.resume).exists():
-            raise FileNotFoundError(f"resume={cfg.resume}: no such run directory or checkpoint file")
+        validate_config(cfg)  # before anything is printed or made: values where declared, unknown keys
+        check_resume_target(cfg.resume)  # before run_logging makes the directory it names
         run_log = run_logging(run_dir if rank == 0 else None, rank=rank)
         log.debug("command: %s", " ".join(sys.argv))
         log.info("%s %s; loading torch, TorchRL and the simulator ...",
                  "resuming the run in" if cfg.resume else "run directory", run_dir)
-        from mimic.config import budget_reached, budget_reached_message
+        from mimic.algos.run_start import refuse_reached_budget, resolve_resume_point, resumed_config
 
-        resume = None
+        resume, counters = None, (0, 0, 0.0)
         if cfg.resume:
-            from mimic.algos.checkpoint import resolve_resume
-
-            resume = resolve_resume(cfg.resume, map_location="cpu", skipped=(rejected := []))
-            ckpt, resumed_dir, state = resume
-            cfg = config_for_resume(state["config"], cfg, list(hydra_cfg.overrides.task), resumed_dir, CONF_DIR)
-            run_dir = Path(resumed_dir)
-            counters = (int(state["iteration"]), int(state["samples"]), float(state.get("wall_time", 0.0)))
-        else:
-            counters = (0, 0, 0.0)
-        reached = budget_reached(cfg.train, *counters)
-        if reached:
-            raise BudgetReached(budget_reached_message(reached, cfg.train, *counters))
+            resume = resolve_resume_point(cfg.resume)
+            # Hydra hands each job a config of its own, so the resumed one may replace it.
+            cfg = resumed_config(resume, cfg, list(hydra_cfg.overrides.task))
+            run_dir, counters = resume.run_dir, resume.counters
+        refuse_reached_budget(cfg.train, *counters)  # before envs are built
 
         from mimic.algos.distributed import init_distributed
         from mimic.algos.trainer import Trainer
         from mimic.envs.factory import make_env
 
         ctx = init_distributed(cfg.env.device)
-        cfg = copy.deepcopy(cfg)  # Hydra's config stays as composed
         cfg.env.device = ctx.device  # cuda:LOCAL_RANK under torchrun
         if not cfg.resume:
             run_dir = Path(ctx.broadcast_object(str(run_dir)))  # Hydra's timestamped directory may differ by rank
-        trainer = Trainer(cfg, functools.partial(make_env, cfg), run_dir=run_dir, ctx=ctx,
-                          resume=None if resume is None else (*resume, rejected))
+        trainer = Trainer(cfg, functools.partial(make_env, cfg), run_dir=run_dir, ctx=ctx, resume=resume,
+                          checked=True)
         started = True
         result = trainer.run()
         if ctx.is_main:

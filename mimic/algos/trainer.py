@@ -13,12 +13,14 @@ ranks. Only rank 0 logs, evaluates and writes checkpoints, which hold rank 0's s
 size) every rank loads the networks, optimizer and counters; rank 0 also restores its RNG, env and rollout
 state, while the other ranks start their envs from a reset with fresh RNG streams.
 
-Safety: a resumed run must have the run's own config (``mimic.config.resume_differences``: only the keys of
-``RESUME_SAFE_KEYS`` may differ); budgets are totals over the whole run, and a run asked to train past a budget it
-has already reached raises ``BudgetReached``. Checkpoints are written every ``checkpoint_every`` iterations and every
-``checkpoint_every_s`` seconds (``mimic.algos.checkpoint_cadence``). Training stops with ``NonFiniteError``
-(nothing saved from that iteration, the last good checkpoint kept) when a batch, a loss or the parameters turn
-non-finite. Messages go to the ``mimic.train`` logger (printed with tqdm when no logging is configured).
+Safety (``mimic.algos.run_start``, checked once: by the caller that passes ``checked=True``, else here): the
+config's values are checked; a resumed run must have the run's own config (only the keys of
+``mimic.config.RESUME_SAFE_KEYS`` may differ); budgets are totals over the whole run, and a run asked to train past
+a budget it has already reached raises ``BudgetReached``. Checkpoints are written every ``checkpoint_every``
+iterations and every ``checkpoint_every_s`` seconds (``mimic.algos.checkpoint_cadence``). Training stops with
+``NonFiniteError`` (nothing saved from that iteration, the last good checkpoint kept) when a batch, a loss or the
+parameters turn non-finite. Messages go to the ``mimic.train`` logger (printed with tqdm when no logging is
+configured).
 
 The caller's config is left as it was: the trainer works on a copy (``trainer.cfg``), in which it resolves
 ``algo.hidden_precision: auto`` to what this machine computes in.
@@ -46,7 +48,6 @@ from mimic.algos.checkpoint import (
     CheckpointError,
     capture_rng,
     list_checkpoints,
-    resolve_resume,
     restore_rng,
     save_checkpoint,
     set_aside_newer,
@@ -62,15 +63,10 @@ from mimic.algos.logger import RunLogger
 from mimic.algos.networks import OBS_KEY, build_actor_critic, hidden_layers_in_bf16
 from mimic.algos.ppo import PPOUpdater, compute_advantages, make_loss, make_optimizer
 from mimic.algos.rollout import EPISODE_RETURN_KEY, STEP_COUNT_KEY, Rollouts, finished_episodes
+from mimic.algos.run_start import ResumePoint, check_run, refuse_reached_budget
 from mimic.algos.step_info import reward_term_means
-from mimic.config import (
-    HiddenPrecision,
-    budget_reached,
-    budget_reached_message,
-    resume_differences,
-    validate_config,
-)
-from mimic.errors import BudgetReached, ConfigError, NonFiniteError
+from mimic.config import HiddenPrecision, budget_reached
+from mimic.errors import ConfigError, NonFiniteError
 
 log = logging.getLogger("mimic.train")
 EnvFn = Callable[..., EnvBase]  # env_fn(num_envs=..., eval_mode=..., seed=...) -> EnvBase
@@ -112,30 +108,24 @@ class Trainer:
         run_dir: where logs and checkpoints go; default ``cfg.run_dir``, else the resumed run's directory.
         progress: show a tqdm bar (rank 0 only).
         ctx: the distributed context (``mimic.algos.distributed.init_distributed()``); default: one process.
-        resume: what ``resolve_resume(cfg.resume)`` returned (and, optionally, the list of newer checkpoints it
-            skipped), when the caller has loaded it already.
+        resume: the checkpoint ``cfg.resume`` names, when the caller has resolved it
+            (``mimic.algos.run_start.resolve_resume_point``).
+        checked: the caller has run the checks of ``mimic.algos.run_start`` (values, resume config, budget; the
+            command line does, each before what it protects), so the trainer does not run them again.
     """
 
     def __init__(self, cfg, env_fn: EnvFn, run_dir: str | os.PathLike | None = None, progress: bool = True,
-                 ctx: SingleProcess | None = None, resume: tuple | None = None):
-        validate_config(cfg)
+                 ctx: SingleProcess | None = None, resume: ResumePoint | None = None, checked: bool = False):
+        if not checked:
+            cfg, resume = check_run(cfg, resume)
+        self._budget_checked = checked
         # A copy: the trainer writes resolved values into its config (and saves that one), not into the caller's.
         cfg = self.cfg = copy.deepcopy(cfg)
         self.env_fn = env_fn
         self.ctx = ctx or SingleProcess()
         self.progress = progress and self.ctx.is_main
-        resume_state = resumed_dir = None
-        self.resumed_from: Path | None = None
-        rejected: list[Path] = []
-        if cfg.resume:
-            self.resumed_from, resumed_dir, resume_state, *skipped = resume or resolve_resume(
-                cfg.resume, map_location="cpu", skipped=rejected)
-            rejected = list(skipped[0]) if skipped else rejected
-            diff = resume_differences(resume_state["config"], cfg)
-            if diff:
-                raise ConfigError(f"resume={cfg.resume}: a resumed run keeps the run's own config (only "
-                                  "mimic.config.RESUME_SAFE_KEYS may change), but " + "; ".join(diff))
-        self.run_dir = self._open_run_dir(run_dir or cfg.run_dir or resumed_dir, resume_state, resumed_dir, rejected)
+        self.resumed_from: Path | None = None if resume is None else resume.checkpoint
+        self.run_dir = self._open_run_dir(run_dir or cfg.run_dir or (resume and resume.run_dir), resume)
 
         rank_seed = int(cfg.seed) + self.ctx.rank
         seed_everything(rank_seed)
@@ -156,8 +146,8 @@ class Trainer:
         self._saved_iteration = -1
         self.last_checkpoint: Path | None = None  # newest checkpoint of this run written or resumed from
         self.last_save_seconds = math.nan  # how long the last checkpoint took to write (and verify)
-        if resume_state is not None:
-            self._load(resume_state)
+        if resume is not None:
+            self._load(resume.state)
             self._saved_iteration = self.iteration
             self.last_checkpoint = self.resumed_from
             self._say(f"resumed {self.resumed_from} (iteration {self.iteration}, {self.samples} samples, "
@@ -168,8 +158,8 @@ class Trainer:
         if self.ctx.is_main:
             self.logger = RunLogger(
                 self.run_dir,
-                resume_iteration=self.iteration if resume_state is not None else None,
-                resume_samples=self.samples if resume_state is not None else None,
+                resume_iteration=self.iteration if resume is not None else None,
+                resume_samples=self.samples if resume is not None else None,
             )
             with open(self.run_dir / "config.yaml", "w") as f:
                 f.write(OmegaConf.to_yaml(OmegaConf.create(config_to_container(cfg))))
@@ -178,22 +168,22 @@ class Trainer:
     def num_envs(self) -> int:
         return int(self.env.batch_size.numel())
 
-    def _open_run_dir(self, run_dir, resume_state: dict | None, resumed_dir, rejected: list[Path]) -> Path:
+    def _open_run_dir(self, run_dir, resume: ResumePoint | None) -> Path:
         """The run's directory, made (rank 0); a new run may not start over another run's checkpoints, and a
         resume in the run's own directory sets aside the checkpoints newer than the one it continues from."""
         if not run_dir:
             raise ValueError("Trainer needs a run directory: pass run_dir, set cfg.run_dir, or resume a run")
         run_dir = Path(run_dir)
-        if resume_state is None and list_checkpoints(run_dir):
+        if resume is None and list_checkpoints(run_dir):
             raise CheckpointError(f"{run_dir} already holds checkpoints; pass resume={run_dir} to continue that run "
                                   "or choose another run_dir")
         if not self.ctx.is_main:
             return run_dir
         run_dir.mkdir(parents=True, exist_ok=True)
-        if resume_state is not None and Path(resumed_dir).resolve() == run_dir.resolve():
-            for moved in set_aside_newer(run_dir, int(resume_state["iteration"]), rejected):
+        if resume is not None and resume.run_dir.resolve() == run_dir.resolve():
+            for moved in set_aside_newer(run_dir, int(resume.state["iteration"]), resume.rejected):
                 why = "it could not be used" if moved.suffix == ".rejected" else "the resume starts from an older one"
-                self._say(f"set aside {moved.name} ({why}): the run continues from {self.resumed_from.name}",
+                self._say(f"set aside {moved.name} ({why}): the run continues from {resume.checkpoint.name}",
                           logging.WARNING)
         return run_dir
 
@@ -384,13 +374,12 @@ class Trainer:
         last: dict = {}
         with self._stop_on_ctrl_c() as ctrl_c:
             try:
-                reason = self._stop_reason(ctrl_c)
-                if reason is not None and reason != "interrupted":
-                    raise BudgetReached(budget_reached_message(reason, t, self.iteration, self.samples,
-                                                               self.wall_time))
+                if not self._budget_checked:
+                    refuse_reached_budget(t, self.iteration, self.samples, self.wall_time)
                 self._say(text.budget_line(t, self.resumed_from is not None, self.iteration, self.samples,
                                            self.wall_time))
                 cadence = CheckpointCadence(t.checkpoint_every, t.get("checkpoint_every_s"))
+                reason = self._stop_reason(ctrl_c)
                 if reason is None and fills_normalizer:
                     self._say(f"collecting one batch ({per_iteration} samples) to fill the observation normaliser ...")
                     self._guarded(self.warm_up_normalizer)
