@@ -90,8 +90,6 @@ def test_scripts_and_the_library_do_not_import_tests():
 # nothing needs scripts/ on sys.path.
 SCRIPTS = sorted((PROJECT_ROOT / "scripts").glob("*.py"))
 COMMANDS = PACKAGE_ROOT / "commands"
-# Scripts that still hold their program (each becomes a shim in a change of its own; then it leaves this set).
-NOT_YET_SHIMS = {"train.py"}
 
 
 def docstring(path: Path) -> str | None:
@@ -128,9 +126,6 @@ def test_the_shim_check_refuses_logic(tmp_path):
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=[path.name for path in SCRIPTS])
 def test_scripts_are_shims_over_their_command(script):
-    if script.name in NOT_YET_SHIMS:
-        assert shim_problems(script), f"{script.name} is a shim now: take it out of NOT_YET_SHIMS"
-        return
     assert shim_problems(script) == []
     command = COMMANDS / script.name
     functions = {node.name for node in ast.parse(command.read_text()).body if isinstance(node, ast.FunctionDef)}
@@ -147,10 +142,9 @@ def test_nothing_imports_scripts_or_loads_files_as_modules():
     hits = {}
     for path in files:
         bad = sorted(m for m in imported_modules(path) if m.split(".")[0] in script_names | {"scripts"})
-        if path.name not in NOT_YET_SHIMS or path.parent.name != "scripts":
-            calls = {ast.unparse(node.func) for node in ast.walk(ast.parse(path.read_text()))
-                     if isinstance(node, ast.Call)}
-            bad += sorted(calls & loaders)
+        calls = {ast.unparse(node.func) for node in ast.walk(ast.parse(path.read_text()))
+                 if isinstance(node, ast.Call)}
+        bad += sorted(calls & loaders)
         if bad:
             hits[str(path.relative_to(PROJECT_ROOT))] = bad
     assert hits == {}
