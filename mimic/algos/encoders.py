@@ -82,7 +82,7 @@ class HeightmapNet(nn.Module):
         features = self.encoder(x[..., self.start:])
         return self.mlp(torch.cat([x[..., : self.start], features.to(x.dtype)], dim=-1))
 
-    def with_mlp(self, mlp: nn.Module) -> "HeightmapNet":
+    def with_mlp(self, mlp: nn.Module) -> HeightmapNet:
         """The same net (encoder shared) with another MLP, e.g. the plain float32 form of a mixed-precision one."""
         other = copy.copy(self)
         other._modules = dict(self._modules, mlp=mlp)

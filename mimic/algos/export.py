@@ -22,8 +22,8 @@ from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
 from torch import nn
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from mimic.algos.networks import OBS_KEY, MixedPrecisionMLP
 from mimic.algos.encoders import HeightmapNet
+from mimic.algos.networks import OBS_KEY, MixedPrecisionMLP
 from mimic.algos.normalizer import RunningNormalizer
 from mimic.errors import UserError
 

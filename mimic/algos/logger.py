@@ -21,7 +21,8 @@ TB_DIR = "tb"
 def read_metrics(path: str | os.PathLike) -> list[dict[str, float]]:
     """Rows of a metrics.csv as floats (empty cells -> NaN)."""
     with open(path, newline="") as f:
-        return [{k: (float(v) if v not in ("", None) else math.nan) for k, v in row.items()} for row in csv.DictReader(f)]
+        return [{k: (float(v) if v not in ("", None) else math.nan) for k, v in row.items()}
+                for row in csv.DictReader(f)]
 
 
 class RunLogger:
@@ -104,6 +105,7 @@ class RunLogger:
 def _tb_tag(key: str) -> str:
     if key.startswith("eval_"):
         return f"eval/{key[5:]}"
-    if key == "kl" or key.startswith(("loss_", "kl_", "clip_", "explained_", "grad_", "entropy", "action_std", "actor_lr")):
+    if key == "kl" or key.startswith(("loss_", "kl_", "clip_", "explained_", "grad_", "entropy", "action_std",
+                                      "actor_lr")):
         return f"ppo/{key}"
     return f"train/{key}"

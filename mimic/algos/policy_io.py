@@ -14,7 +14,6 @@ from mimic.algos.encoders import heightmap_input
 from mimic.algos.networks import build_actor_critic
 from mimic.config import run_config
 
-
 # Trained policies in the repository: slim checkpoints (actor, critic, config; float16 weights) of GPU runs.
 SHIPPED_POLICIES = Path(__file__).resolve().parents[2] / "assets" / "policies"
 

@@ -3,6 +3,7 @@ clips between characters (``retarget``), BVH files and their import onto a chara
 and MJCF generation from primitive shapes (``mjcf_builder``).
 
 They run from ``scripts/`` (``author_creature_clips.py``, ``retarget_clips.py``, ``import_bvh.py``,
-``make_*_mjcf.py``); what they write (``assets/motions/``, ``assets/characters/``) is what a run reads. Nothing a run imports (``mimic.motion``,
-``mimic.envs``, ``mimic.algos``) imports this package; tests/test_package_layout.py checks it.
+``make_*_mjcf.py``); what they write (``assets/motions/``, ``assets/characters/``) is what a run reads. Nothing a
+run imports (``mimic.motion``, ``mimic.envs``, ``mimic.algos``) imports this package; tests/test_package_layout.py
+checks it.
 """

@@ -383,7 +383,7 @@ class CreatureModel:
     box_corners: dict[str, np.ndarray]  # body -> [8 x boxes, 3] corners in the body frame
 
     @classmethod
-    def from_mjcf(cls, path: str | Path) -> "CreatureModel":
+    def from_mjcf(cls, path: str | Path) -> CreatureModel:
         import mujoco
 
         model = mujoco.MjModel.from_xml_path(str(path))

@@ -36,7 +36,7 @@ import torch
 
 from mimic.motion import rotations as rot
 from mimic.motion.clip import BALL, HINGE, ClipLayout, MotionClip
-from mimic.motion.library import frames_joint_q, InterpolatedPose
+from mimic.motion.library import InterpolatedPose, frames_joint_q
 from mimic.motion.skeleton import Skeleton
 
 __all__ = [

@@ -40,7 +40,7 @@ class RunSpec:
         return self.name
 
     @classmethod
-    def parse(cls, text: str) -> "RunSpec":
+    def parse(cls, text: str) -> RunSpec:
         parts = shlex.split(text)
         if len(parts) < 2:
             raise SystemExit(f"--run {text!r}: expected 'NAME SECONDS [OVERRIDE ...]'")

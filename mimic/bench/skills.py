@@ -205,7 +205,8 @@ def report_header(card: str, device: str, episodes: int, runs: int, shared: bool
         "`env.sync_root_position=true` (DeepMimic's released evaluation: the reference's horizontal root re-synced "
         "to the character at each new cycle of a looping clip); a task run's NR includes its task reward. "
         "NR, own reward: the run's last evaluation in training, under its own config (at its samples, where older "
-        "than the checkpoint; without one: the newest checkpoint evaluated so). Release terms: the mean per step of each term of the `deepmimic_release` "
+        "than the checkpoint; without one: the newest checkpoint evaluated so). Release terms: the mean per step of "
+        "each term of the `deepmimic_release` "
         f"evaluation, {' / '.join(RELEASE_TERMS)}. Best eval NR and samples to the paper's NR: the evaluations in "
         "training. Paper: Table 2 (benchmarks/paper_table2.yaml), the humanoid's pure imitation only. "
         "'-' under a reward: it does not fit the character.")

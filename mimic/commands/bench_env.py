@@ -13,9 +13,9 @@ import time
 
 import torch
 
-from mimic.envs.sim.bare_stepping import bare_stepping_rate
 from mimic.cli import run_program
 from mimic.envs.factory import make_env
+from mimic.envs.sim.bare_stepping import bare_stepping_rate
 
 
 def compose(device: str, extra: list[str]):

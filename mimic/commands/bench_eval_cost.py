@@ -32,7 +32,9 @@ def timed_run(args, mode: str) -> tuple[float, int]:
     if args.num_envs is not None:
         overrides.append(f"env.num_envs={args.num_envs}")
     cfg = compose_config(*overrides, *args.overrides)
-    eval_every = args.eval_every if args.eval_every is not None else int(compose_config(*args.overrides).train.eval_every)
+    eval_every = args.eval_every
+    if eval_every is None:
+        eval_every = int(compose_config(*args.overrides).train.eval_every)
     run_dir = tempfile.mkdtemp(prefix=f"eval_cost_{mode}_")
     trainer = Trainer(cfg, functools.partial(make_env, cfg), run_dir=run_dir, progress=False)
     trainer.run()  # warm-up: compilation, caches, the normaliser's first batch

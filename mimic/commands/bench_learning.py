@@ -116,7 +116,8 @@ def _run(argv: list[str]) -> None:
               + (" (resumed: 'before' is the resumed policy)" if cfg.resume else ""))
     total_sps = result["samples"] / max(rows[-1]["wall_s"], 1e-9)
     print(f"device {trainer.device} x {ctx.world_size} process(es) | {result['iteration']} iterations, "
-          f"{result['samples']} samples in {rows[-1]['wall_s']:.1f} s = {total_sps:.0f} samples/s | final NR {final['eval_nr']:.3f} "
+          f"{result['samples']} samples in {rows[-1]['wall_s']:.1f} s = {total_sps:.0f} samples/s | "
+          f"final NR {final['eval_nr']:.3f} "
           f"(episode length {final['eval_episode_length']:.1f}) | run dir {run_dir}")
 
 

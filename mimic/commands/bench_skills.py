@@ -3,7 +3,8 @@
     # train (all runs at once on one device; a run whose directory holds checkpoints is resumed, so a lost machine
     # costs only the iterations since its last checkpoint):
     python scripts/bench_skills.py train --root /tmp/skills --device cuda --num-envs 4096 \\
-        --run "walk 600" --run "run 900" --run "backflip_no_rsi 1800 skill=backflip env.rsi=false" -- train.eval_every=25
+        --run "walk 600" --run "run 900" --run "backflip_no_rsi 1800 skill=backflip env.rsi=false" \\
+        -- train.eval_every=25
     # report: each run's newest checkpoint, deterministic, from the clip start (a non-looping clip for its whole
     # length, a looping one for env.eval_horizon_s), scored under both imitation rewards (paper and
     # deepmimic_release, with env.sync_root_position=true) whatever the run trained with, the release's per-term

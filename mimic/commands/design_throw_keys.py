@@ -71,14 +71,14 @@ class Pose:
     def shoulder(self, side: str) -> np.ndarray:
         return self.chest_pos + self.chest_rot @ _offset(f"{side}_shoulder")
 
-    def hand(self, side: str, offset, pole, frame: str = "chest") -> "Pose":
+    def hand(self, side: str, offset, pole, frame: str = "chest") -> Pose:
         """The wrist at ``offset`` from the shoulder, along the chest's axes (``frame="chest"``) or the world's
         (``"world"``); ``pole`` along the same axes."""
         axes = self.chest_rot if frame == "chest" else np.eye(3)
         self.hands[side] = (self.shoulder(side) + axes @ np.asarray(offset, float), axes @ np.asarray(pole, float))
         return self
 
-    def ankle(self, side: str, xy, height: float = FLAT_ANKLE_HEIGHT, pole=(1.0, 0.0, 0.2)) -> "Pose":
+    def ankle(self, side: str, xy, height: float = FLAT_ANKLE_HEIGHT, pole=(1.0, 0.0, 0.2)) -> Pose:
         """The ankle at world ``(x, y, height)``; the knee toward world ``pole``."""
         self.ankles[side] = (np.array([xy[0], xy[1], height], dtype=np.float64), np.asarray(pole, float))
         return self

@@ -108,8 +108,9 @@ def _run(argv: list[str]) -> None:
         print(f"{args.run}: d* held at the clip's heading + offset, {args.trials} trials each, COM path from 2 to "
               f"{seconds:g} s")
         for row in goal_response(args.run, args.offsets, seconds, args.trials):
-            print(f"  offset {row['offset']:+6.1f} deg: walked {row['walked']:+6.1f} deg (spread {row['spread']:4.1f}) | "
-                  f"speed along d* {row['speed_along']:.2f} m/s | fell {row['fell']:.2f}")
+            print(f"  offset {row['offset']:+6.1f} deg: walked {row['walked']:+6.1f} deg "
+                  f"(spread {row['spread']:4.1f}) | speed along d* {row['speed_along']:.2f} m/s | "
+                  f"fell {row['fell']:.2f}")
         return
     args.seconds = args.seconds or 4.0
     for name in args.characters:
@@ -126,8 +127,9 @@ def _run(argv: list[str]) -> None:
         vector = float(heading_reward(v, torch.zeros(1), v_star, 2.5, "vector"))
         print(f"  {error_deg:>3} deg: paper {paper:.4f}   vector {vector:.4f}")
     fast = torch.tensor([[1.3, 0.0, 0.0]])
-    print(f"  30% faster than v*, straight: paper {float(heading_reward(fast, torch.zeros(1), v_star, 2.5, 'paper')):.4f}"
-          f"   vector {float(heading_reward(fast, torch.zeros(1), v_star, 2.5, 'vector')):.4f}")
+    paper = float(heading_reward(fast, torch.zeros(1), v_star, 2.5, "paper"))
+    vector = float(heading_reward(fast, torch.zeros(1), v_star, 2.5, "vector"))
+    print(f"  30% faster than v*, straight: paper {paper:.4f}   vector {vector:.4f}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -114,7 +114,8 @@ def _run(argv: list[str]) -> None:
     n = args.iterations
     samples = trainer.num_envs * trainer.steps_per_env
     wall = timers.total.pop("wall") / n
-    print(f"unprofiled iteration {plain * 1e3:.1f} ms = {samples / plain:,.0f} samples/s | profiled {wall * 1e3:.1f} ms")
+    print(f"unprofiled iteration {plain * 1e3:.1f} ms = {samples / plain:,.0f} samples/s | "
+          f"profiled {wall * 1e3:.1f} ms")
     print(f"{'part':<36} {'ms / iteration':>14} {'share':>6} {'calls / it':>10}")
     collect_parts = ("env step (all)", "policy (actor forward)")
     accounted = sum(timers.total[k] for k in collect_parts) / n + timers.total["PPO update"] / n \

@@ -19,7 +19,7 @@ share one layout: ``joint_q[:, 7:]``.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import torch
 

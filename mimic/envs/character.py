@@ -188,7 +188,8 @@ def character_from_config(cfg: Mapping[str, Any] | CharacterCfg) -> Character:
     joints = structure.layout
     unnamed = [structure.body_names[b] for b, n in zip(joints.body_ids, joints.names) if n is None]
     if unnamed:
-        raise ValueError(f"{label}: mjcf: the joints of bodies {unnamed} have no name; the YAML refers to joints by name")
+        raise ValueError(f"{label}: mjcf: the joints of bodies {unnamed} have no name; the YAML refers to joints by "
+                         "name")
     joint_names, joint_types = joints.names, joints.types
     gains = _validated_gains(cfg.joints, joint_names, label)
 

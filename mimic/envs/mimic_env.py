@@ -254,7 +254,7 @@ class MimicEnv(EnvBase):
             self.task.set_resume_state(task_state)
         elif self.task is not None:
             warnings.warn("the checkpoint holds no task goals (written before they were saved): the envs keep the "
-                          "goals they have now")
+                          "goals they have now", stacklevel=2)
         self._ref_ahead, self._last_obs = None, None
         self.clip_ids.copy_(state["clip_ids"])
         self.start_time.copy_(state["start_time"])

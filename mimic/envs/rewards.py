@@ -349,7 +349,7 @@ class ImitationReward:
 
     @staticmethod
     def from_config(cfg: RewardCfg | Mapping, layout: JointLayout, ee_ids: torch.Tensor, device=None,
-                    character_weights: Mapping[str, float] | None = None) -> "ImitationReward":
+                    character_weights: Mapping[str, float] | None = None) -> ImitationReward:
         """From ``conf/reward/<name>.yaml`` (a RewardCfg, or a mapping checked against it). ``character_weights``:
         the character's ``reward_joint_weights`` (by joint name, 'root' included), which a reward with
         ``joint_weights_from: character`` needs."""

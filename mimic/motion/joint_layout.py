@@ -50,7 +50,7 @@ class JointLayout:
     hinge_qd_idx: torch.Tensor  # [n_hinge]
 
     @staticmethod
-    def of(skeleton: "Skeleton", device=None) -> "JointLayout":
+    def of(skeleton: Skeleton, device=None) -> JointLayout:
         """The layout of ``skeleton``'s actuated joints, read off its per-body joint types and offsets."""
         bodies = [b for b, t in enumerate(skeleton.joint_types) if t in ACTUATED]
         types = tuple(skeleton.joint_types[b] for b in bodies)
@@ -104,7 +104,7 @@ class JointLayout:
     def index_of(self, name: str) -> int:
         return self.names.index(name)
 
-    def to(self, device) -> "JointLayout":
+    def to(self, device) -> JointLayout:
         return JointLayout(
             **{
                 f.name: (v.to(device) if isinstance(v := getattr(self, f.name), torch.Tensor) else v)

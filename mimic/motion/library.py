@@ -99,8 +99,9 @@ def _interval_grid(frame_times: Sequence[np.ndarray]) -> tuple[np.ndarray, np.nd
     """Constant-time frame-interval lookup: (grid, each clip's first cell, each clip's cells per second, steps).
 
     Each clip gets a uniform grid whose cell width h is below its shortest frame interval, so a cell holds at
-    most one frame boundary (unless the grid would exceed 4 cells per frame). Cell c stores the interval holding time (c - 1e-6) h, clip-local and clamped to
-    [0, frames - 2] (the last frame starts none): it can only undershoot, even when the cell index of a query
+    most one frame boundary (unless the grid would exceed 4 cells per frame). Cell c stores the interval holding
+    time (c - 1e-6) h, clip-local and clamped to [0, frames - 2] (the last frame starts none): it can only
+    undershoot, even when the cell index of a query
     rounds up, and ``steps`` forward checks against the next frame's time then land on the exact interval.
     Grid indices are global (clip offsets added).
     """

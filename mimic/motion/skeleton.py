@@ -42,7 +42,7 @@ class Skeleton:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_mjcf(cls, path: str | Path) -> "Skeleton":
+    def from_mjcf(cls, path: str | Path) -> Skeleton:
         import mujoco  # only needed to parse; FK itself is pure torch
 
         path = Path(path)
@@ -53,7 +53,7 @@ class Skeleton:
         return cls.from_mujoco(model, source=str(path))
 
     @classmethod
-    def from_mujoco(cls, model, source: str = "<model>") -> "Skeleton":
+    def from_mujoco(cls, model, source: str = "<model>") -> Skeleton:
         import mujoco
 
         names, joint_names, parents, types = [], [], [], []
@@ -77,10 +77,12 @@ class Skeleton:
                     int(mujoco.mjtJoint.mjJNT_HINGE): HINGE,
                 }.get(jt)
                 if jtype is None:
-                    raise SkeletonError(f"{source}: body '{name}' has a slide joint; only free/ball/hinge are supported")
+                    raise SkeletonError(f"{source}: body '{name}' has a slide joint; only free/ball/hinge are "
+                                        "supported")
                 jname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or None  # configs need names, FK not
                 if np.abs(model.jnt_pos[j]).max() > 1e-9:
-                    raise SkeletonError(f"{source}: joint of body '{name}' is not at its body origin (pos must be 0 0 0)")
+                    raise SkeletonError(f"{source}: joint of body '{name}' is not at its body origin (pos must be "
+                                        "0 0 0)")
                 axis = model.jnt_axis[j].copy() if jtype == HINGE else np.zeros(3)
             else:
                 raise SkeletonError(f"{source}: body '{name}' has {njnt} joints; one joint per body is supported")
@@ -147,7 +149,7 @@ class Skeleton:
         except ValueError:
             raise KeyError(f"no body '{name}' in the skeleton; bodies: {', '.join(self.body_names)}") from None
 
-    def to(self, device) -> "Skeleton":
+    def to(self, device) -> Skeleton:
         kw = {f.name: getattr(self, f.name) for f in fields(self)}  # not the cached layout: rebuilt on the device
         return Skeleton(**{k: (v.to(device) if isinstance(v, torch.Tensor) else v) for k, v in kw.items()})
 

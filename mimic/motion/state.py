@@ -35,18 +35,18 @@ class CharacterState:
     def batch_size(self) -> int:
         return self.root_pos.shape[0]
 
-    def index(self, idx) -> "CharacterState":
+    def index(self, idx) -> CharacterState:
         return CharacterState(**{f.name: getattr(self, f.name)[idx] for f in fields(self)})
 
-    def assign_rows(self, idx, other: "CharacterState") -> None:
+    def assign_rows(self, idx, other: CharacterState) -> None:
         """Write ``other``'s characters into rows ``idx`` of every field, in place."""
         for f in fields(self):
             getattr(self, f.name)[idx] = getattr(other, f.name)
 
-    def to(self, device) -> "CharacterState":
+    def to(self, device) -> CharacterState:
         return CharacterState(**{f.name: getattr(self, f.name).to(device) for f in fields(self)})
 
-    def clone(self) -> "CharacterState":
+    def clone(self) -> CharacterState:
         return CharacterState(**{f.name: getattr(self, f.name).clone() for f in fields(self)})
 
     def is_finite(self) -> torch.Tensor:

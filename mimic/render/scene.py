@@ -88,7 +88,8 @@ class MujocoScene:
         )
 
     @staticmethod
-    def _copy(mujoco, mjcf_path, rgba) -> "mujoco.MjSpec":
+    def _copy(mujoco, mjcf_path, rgba):
+        """The character's MjSpec (``mujoco``: the module, imported late), every geom coloured ``rgba``."""
         spec = mujoco.MjSpec.from_file(str(mjcf_path))
         for geom in spec.geoms:
             geom.rgba = list(rgba)

@@ -26,12 +26,13 @@ import torch
 import warp as wp
 
 import newton
+
 from mimic.envs.sim import newton_adapter as nwa
 from mimic.envs.sim.backend import BackendState, GroundField
 from mimic.envs.sim.ball import CopyLayout, ball_coordinates, copy_views
 from mimic.envs.sim.scene import grid, local_body_of_mj_body, scene
-from mimic.motion.rotations import quat_normalize, quat_rotate, quat_to_rotvec
 from mimic.motion.joint_layout import ROOT_COORDS
+from mimic.motion.rotations import quat_normalize, quat_rotate, quat_to_rotvec
 
 
 class CtrlMap:

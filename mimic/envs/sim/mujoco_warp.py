@@ -11,6 +11,7 @@ import torch
 import warp as wp
 
 import newton
+
 from mimic.envs.sim import newton_adapter as nwa
 from mimic.envs.sim.backend import BackendState, GroundField
 from mimic.envs.sim.ball import CopyLayout, ball_coordinates, copy_views

@@ -9,6 +9,7 @@ import torch
 import warp as wp
 
 import newton
+
 from mimic.envs.sim.backend import GroundField
 from mimic.envs.sim.newton_adapter import newton_body_of_mujoco_body
 from mimic.motion.joint_layout import ROOT_DOFS

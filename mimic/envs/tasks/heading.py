@@ -136,7 +136,7 @@ class HeadingTask:
 
     @classmethod
     def from_config(cls, cfg: HeadingTaskCfg, character, env_cfg: EnvCfg, library=None,
-                    terrain=None) -> "HeadingTask":
+                    terrain=None) -> HeadingTask:
         """From ``conf/task/heading.yaml`` and the env's num_envs, device and policy_hz. With ``speed_reference:
         clip`` the speeds are fractions of the skill's clips' mean ground speed (``library.mean_planar_speed``,
         averaged over its clips), so a T-Rex (0.7 m/s) is not asked to walk at 1 m/s. The goals do not depend

@@ -108,7 +108,7 @@ class SkillSelectorTask:
 
     @classmethod
     def from_config(cls, cfg: SkillSelectorTaskCfg, character, env_cfg: EnvCfg, library=None,
-                    terrain=None) -> "SkillSelectorTask":
+                    terrain=None) -> SkillSelectorTask:
         """From ``conf/task/skill_selector.yaml``; the skills are the motion library's clips, in the skill's order
         (on flat ground: a terrain is refused)."""
         if terrain is not None:

@@ -77,7 +77,7 @@ class StrikeTask:
 
     @classmethod
     def from_config(cls, cfg: StrikeTaskCfg, character, env_cfg: EnvCfg, library=None,
-                    terrain=None) -> "StrikeTask":
+                    terrain=None) -> StrikeTask:
         """From ``conf/task/strike.yaml``: the effector is a body name of the character; the target's centre is
         that body's position in the skill's first clip at ``strike_time_s`` (null: its fastest moment). The
         target does not depend on the ``terrain``."""

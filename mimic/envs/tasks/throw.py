@@ -211,7 +211,7 @@ class ThrowTask:
 
     @classmethod
     def from_config(cls, cfg: ThrowTaskCfg, character, env_cfg: EnvCfg, library=None, *,
-                    skill: SkillCfg | None = None, terrain=None) -> "ThrowTask":
+                    skill: SkillCfg | None = None, terrain=None) -> ThrowTask:
         """From ``conf/task/throw.yaml`` and the skill's ``throw:`` (hand, hold offset, release time), the clip's
         hand state at the release giving the target's centre and direction. On flat ground only: the flight's
         landing and the targets are computed against the plane z = 0, so a ``terrain`` is refused."""

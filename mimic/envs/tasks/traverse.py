@@ -45,7 +45,7 @@ class TraverseTask:
 
     @classmethod
     def from_config(cls, cfg: TraverseTaskCfg, character, env_cfg: EnvCfg, library=None,
-                    terrain=None) -> "TraverseTask":
+                    terrain=None) -> TraverseTask:
         """From ``conf/task/traverse.yaml``; speeds as the heading task reads them (``speed_reference``)."""
         # Every key traverse shares with heading passes through (a key added to either schema included); d* never
         # turns by itself: it follows the terrain's path.
