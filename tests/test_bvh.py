@@ -113,7 +113,7 @@ def _cmu_like_joints(humanoid) -> list[tuple[str, str | None, np.ndarray, str, t
     ]
     for side, s, sign in (("Left", "left", 1.0), ("Right", "right", -1.0)):
         t_pose = _about([1.0, 0.0, 0.0], sign * math.pi / 2)  # arm down (-z) -> out to its side (+-y)
-        arm = lambda v: ARM * rot.quat_rotate(t_pose, torch.tensor(v, dtype=torch.float64)).numpy()  # noqa: E731
+        arm = lambda v, t_pose=t_pose: ARM * rot.quat_rotate(t_pose, torch.tensor(v, dtype=torch.float64)).numpy()  # noqa: E731
         clavicle = TORSO * (lp[f"{s}_shoulder"] - up)
         joints += [
             (f"{side}Shoulder", "Spine1", clavicle / 2, "chest", none),

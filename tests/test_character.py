@@ -172,8 +172,9 @@ def test_characters_touch_only_the_ground(humanoid):
 def _newton_humanoid(path, capfd, caplog):
     """Load an MJCF into Newton, returning every complaint: Python warnings, log records of WARNING or above
     (Newton's importer uses both) and printed lines that look like warnings."""
-    import newton
     import warp as wp
+
+    import newton
 
     wp.init()  # warp's own start-up banner (e.g. "no CUDA driver") is not about our file
     capfd.readouterr()
@@ -186,8 +187,8 @@ def _newton_humanoid(path, capfd, caplog):
         model = builder.finalize(device="cpu")
     printed = capfd.readouterr()
     # warp reports each kernel module it loads ("Module ... load on device ..."); anything else is a complaint
-    lines = [l for l in (printed.out + printed.err).splitlines() if l.strip() and not l.startswith("Module ")]
-    complaints = [l for l in lines if re.search(r"warn|inertia|joint|mass", l, re.IGNORECASE)]
+    lines = [ln for ln in (printed.out + printed.err).splitlines() if ln.strip() and not ln.startswith("Module ")]
+    complaints = [ln for ln in lines if re.search(r"warn|inertia|joint|mass", ln, re.IGNORECASE)]
     logged = [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING]
     return newton, builder, model, [str(w.message) for w in caught] + logged + complaints
 

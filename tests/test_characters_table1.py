@@ -350,8 +350,9 @@ def test_config_files_name_their_mjcf():
 
 
 def test_newton_loads_without_complaints(character, model, capfd, caplog):
-    import newton
     import warp as wp
+
+    import newton
 
     wp.init()
     capfd.readouterr()
@@ -363,8 +364,8 @@ def test_newton_loads_without_complaints(character, model, capfd, caplog):
         builder.add_mjcf(str(character.mjcf_path))
         newton_model = builder.finalize(device="cpu")
     printed = capfd.readouterr()
-    lines = [l for l in (printed.out + printed.err).splitlines() if l.strip() and not l.startswith("Module ")]
-    complaints = [l for l in lines if re.search(r"warn|inertia|joint|mass", l, re.IGNORECASE)]
+    lines = [ln for ln in (printed.out + printed.err).splitlines() if ln.strip() and not ln.startswith("Module ")]
+    complaints = [ln for ln in lines if re.search(r"warn|inertia|joint|mass", ln, re.IGNORECASE)]
     complaints += [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING]
     assert complaints + [str(w.message) for w in caught] == []
     assert newton_model.body_count == character.num_bodies

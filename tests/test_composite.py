@@ -1,4 +1,5 @@
-"""Composite policy (DeepMimic sec. 8): Boltzmann weights and action selection against hand-computed numbers, the experts'
+"""Composite policy (DeepMimic sec. 8): Boltzmann weights and action selection against hand-computed numbers, the
+experts'
 clocks, each expert's observation exactly as its own training env builds it, a push, and a composite of two tiny
 freshly saved runs (walk, getup) built from a conf/composite-style yaml, stepped, replayed and refused when its
 experts do not fit together."""
@@ -129,7 +130,7 @@ def test_each_expert_sees_the_observation_of_its_own_training_env():
         refs = ExpertReferences(library, env.action_map, env.policy_dt, views, num_envs=2)
         td = env.reset()
         refs.reset(torch.arange(2))
-        for step in range(4):
+        for _ in range(4):
             state = env.sim.get_state()
             ref_actions = refs.reference_actions()
             walker, getup = refs.observations(state, ref_actions)

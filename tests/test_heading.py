@@ -5,7 +5,6 @@ import math
 
 import pytest
 import torch
-
 from omegaconf import OmegaConf
 
 from mimic import CONF_DIR

@@ -17,10 +17,6 @@ import pytest
 import torch
 
 from mimic import ASSETS_DIR
-from mimic.envs.character import load_character
-from mimic.envs.factory import build_library
-from mimic.motion import rotations as rot
-from mimic.motion.clip import CLIP_LAYOUTS, load_clip
 from mimic.authoring.keyframes import (
     CreatureModel,
     KeyframeError,
@@ -35,6 +31,10 @@ from mimic.authoring.keyframes import (
     stance_mask,
     swing_progress,
 )
+from mimic.envs.character import load_character
+from mimic.envs.factory import build_library
+from mimic.motion import rotations as rot
+from mimic.motion.clip import CLIP_LAYOUTS, load_clip
 from mimic.motion.skeleton import BALL, Skeleton
 
 KEYS_DIR = ASSETS_DIR / "motions" / "keys"

@@ -38,8 +38,12 @@ def test_trainer_runs_and_resumes_on_cuda(tmp_path):
     resumed.run()
     resumed.close()
     drop = set(TIME_METRICS)
-    rows_a = [{k: v for k, v in r.items() if k not in drop} for r in read_metrics(tmp_path / "a" / "run" / "metrics.csv")]
-    rows_b = [{k: v for k, v in r.items() if k not in drop} for r in read_metrics(tmp_path / "b" / "run" / "metrics.csv")]
+    rows_a = [
+        {k: v for k, v in r.items() if k not in drop} for r in read_metrics(tmp_path / "a" / "run" / "metrics.csv")
+    ]
+    rows_b = [
+        {k: v for k, v in r.items() if k not in drop} for r in read_metrics(tmp_path / "b" / "run" / "metrics.csv")
+    ]
     assert [r["iteration"] for r in rows_b] == [1, 2, 3, 4]
     for ra, rb in zip(rows_a, rows_b):  # CUDA kernels may differ in the last bits; the runs must agree closely
         for key in ra:

@@ -1,7 +1,6 @@
 """MotionLibrary: exact frames, slerp between frames, body poses that are FK of the sampled joints, velocities that
 are the derivatives of the sampled poses, cycles, clamping, phase."""
 
-import math
 
 import numpy as np
 import pytest
@@ -127,7 +126,8 @@ def test_non_looping_clip_clamps(lib, clips):
     kick = clips[1]
     assert not bool(lib.loop[1])
     end = lib.sample(torch.tensor([1]), torch.tensor([kick.duration], dtype=torch.float64))
-    past = lib.sample(torch.tensor([1, 1]), torch.tensor([kick.duration + 0.5, 10 * kick.duration], dtype=torch.float64))
+    times = torch.tensor([kick.duration + 0.5, 10 * kick.duration], dtype=torch.float64)
+    past = lib.sample(torch.tensor([1, 1]), times)
     torch.testing.assert_close(past.joint_q, end.joint_q.expand(2, -1))
     torch.testing.assert_close(past.body_pos, end.body_pos.expand(2, -1, -1))
 
@@ -203,7 +203,7 @@ def reference_sample(clips, skeleton, clip_ids, times):
         f = torch.tensor(f)
         shift = torch.tensor(cycles)[:, None] * (q[-1, 0:2] - q[0, 0:2])
 
-        def pose(a):
+        def pose(a, q=q, f=f, shift=shift):
             jq = torch.lerp(q[f], q[f + 1], a[:, None])
             for s in [3] + [skeleton.coord_start[b] for b in ball]:
                 jq[:, s : s + 4] = rot.quat_slerp(q[f, s : s + 4], q[f + 1, s : s + 4], a)
@@ -255,7 +255,7 @@ def assert_matches_reference(lib, clips, skeleton, clip_ids, times, pose_atol, v
         assert bool((err <= bound).all()), f"{k}: worst error / bound {float((err / bound).max()):.3g}"
     for k, v in got.items():
         atol = 1e-5 if k in ("joint_q", "hinge_qd") else pose_atol
-        torch.testing.assert_close(v.double(), ref[k], atol=atol, rtol=1e-5, msg=lambda m: f"{k}: {m}")
+        torch.testing.assert_close(v.double(), ref[k], atol=atol, rtol=1e-5, msg=lambda m, k=k: f"{k}: {m}")
 
 
 def test_matches_reference_on_random_times(lib, clips, skeleton):

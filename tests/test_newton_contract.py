@@ -19,6 +19,7 @@ import torch
 import warp as wp
 
 import newton
+
 from mimic import PROJECT_ROOT
 from mimic.envs.character import load_character
 from mimic.envs.sim import init_warp

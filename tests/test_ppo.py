@@ -10,16 +10,15 @@ from omegaconf import OmegaConf
 from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, check_env_specs, set_exploration_type
 
+from mimic.algos import networks
 from mimic.algos.evaluate import evaluate
 from mimic.algos.logger import read_metrics
-from mimic.algos import networks
 from mimic.algos.networks import MixedPrecisionMLP, actor_normalizer, build_actor_critic, hidden_layers_in_bf16
 from mimic.algos.normalizer import RunningNormalizer
 from mimic.algos.ppo import AdaptiveKL, compute_advantages, explained_variance, kl_estimate, make_loss, refresh_log_prob
 from mimic.algos.trainer import Trainer
 from mimic.config import Config, HiddenPrecision, PPOCfg
 from mimic.envs.toy_env import ToyTrackingEnv, make_toy_env
-
 
 # Learning tests run under both: float32 is what ``hidden_precision: auto`` picks on CPUs without native bfloat16
 # (and on GPUs), bfloat16 what it picks on CPUs with AMX / AVX512-BF16 (emulated, slower, elsewhere).
@@ -298,7 +297,7 @@ def test_evaluate_counts_each_env_until_first_done():
     assert "tracking_error" in result
     # a perfect tracker: action = (target_next - pos) / (speed * dt), never falls, NR close to 1
     def tracker(td):
-        pos, target_now = env.pos, env._target()
+        pos = env.pos
         t = env.phase0[:, None] + env.omega * env.dt * (env.steps[:, None].float() + 1)
         target_next = 0.5 * torch.sin(t + env.dim_offsets)
         return td.set("action", ((target_next - pos) / (env.speed * env.dt)).clamp(-1, 1))

@@ -6,8 +6,8 @@ import torch
 from omegaconf import OmegaConf
 from tensordict import TensorDict
 
-from mimic.envs import rewards
 from mimic.algos.step_info import reward_term_means, step_info
+from mimic.envs import rewards
 from mimic.envs.rewards import REWARD_TERMS, ImitationReward, reward_term, task_mix, term_options
 from mimic.errors import ConfigError
 from mimic.motion.rotations import quat_mul

@@ -8,8 +8,8 @@ from torchrl.collectors import Collector
 from mimic.algos.networks import build_actor_critic
 from mimic.algos.rollout import EPISODE_RETURN_KEY, STEP_COUNT_KEY, Rollouts, finished_episodes
 from mimic.algos.trainer import Trainer
-from tests.test_ppo import small_cfg, toy_cfg
 from mimic.envs.toy_env import make_toy_env
+from tests.test_ppo import small_cfg, toy_cfg
 
 N, T = 8, 16
 

@@ -8,8 +8,7 @@ import torch
 
 from mimic.envs.factory import make_env
 from mimic.envs.root_sync import ReferenceRootSync, new_cycle, planar_moved, yaw_quat
-from mimic.motion.rotations import heading_angle
-from mimic.motion.rotations import quat_mul
+from mimic.motion.rotations import heading_angle, quat_mul
 from tests.character_states import humanoid_layout, random_state
 from tests.env_config import compose_config
 

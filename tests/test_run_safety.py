@@ -43,8 +43,8 @@ from mimic.algos.ppo import PPOUpdater, make_loss, make_optimizer
 from mimic.algos.trainer import Trainer
 from mimic.cli import one_line_errors, remove_empty_run_dir
 from mimic.config import RESUME_SAFE_KEYS, config_for_resume, register_configs, validate_config
-from mimic.errors import Aborted, BudgetReached, ConfigError, NonFiniteError
 from mimic.envs.toy_env import ToyTrackingEnv, make_toy_env
+from mimic.errors import Aborted, BudgetReached, ConfigError, NonFiniteError
 from tests.test_ppo import press_ctrl_c_after, small_cfg, toy_cfg
 
 register_configs()  # these tests call Hydra's compose themselves
@@ -248,7 +248,8 @@ def test_resume_skips_a_nan_checkpoint_and_sets_it_aside(tmp_path):
     trainer.close()
     newest = checkpoint_path(tmp_path / "run", 2)
     state = torch.load(newest, weights_only=True)
-    state["actor"] = {k: torch.full_like(v, math.nan) if v.is_floating_point() else v for k, v in state["actor"].items()}
+    actor = state["actor"]
+    state["actor"] = {k: torch.full_like(v, math.nan) if v.is_floating_point() else v for k, v in actor.items()}
     atomic_torch_save(state, newest)  # valid checksum, NaN actor (as from a bad disk write before the checksum)
     cfg = toy_cfg(tmp_path, max_iterations=3, checkpoint_every=1, eval_every=0)
     cfg.resume = str(tmp_path / "run")
@@ -378,7 +379,7 @@ def test_bad_clip_files_are_clear_errors(tmp_path):
     frames = [[1 / 30] + [0.0] * 43 for _ in range(6)]
     frames[5] = frames[5][:41]
     bad = tmp_path / "bad_clip.txt"
-    bad.write_text('{"Loop": "wrap", "Frames": %s}' % frames)
+    bad.write_text(f'{{"Loop": "wrap", "Frames": {frames}}}')
     from mimic.motion.clip import ClipFormatError
 
     with pytest.raises(ClipFormatError, match="frame 5.*expected 44 numbers per frame, got 41"):
@@ -446,7 +447,14 @@ def run_train(cwd, *args, toy=False, wait=True, **env):
     cmd = [sys.executable, str(script), *args]
     if wait:
         return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=300, env=env)
-    return subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    # Ctrl-C as a terminal delivers it: a suite started in the background (``pytest &``, nohup, some CI runners)
+    # hands its children SIGINT ignored, and Python then installs no KeyboardInterrupt handler in them.
+    return subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=_default_sigint)
+
+
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def test_cli_user_errors_are_one_line_and_leave_no_run_directory(tmp_path):

@@ -27,7 +27,8 @@ def test_plot_run_and_sweep(tmp_path):
     out = plot.plot(tmp_path / "single")
     assert out.name == "curves_samples.png" and out.stat().st_size > 1000
     for k, (rsi, et) in enumerate([(True, True), (True, False), (False, True), (False, False)]):
-        write_run(tmp_path / "sweep" / str(k), 0.5 + 0.1 * k, [f"env.rsi={str(rsi).lower()}", f"env.et={str(et).lower()}"])
+        overrides = [f"env.rsi={str(rsi).lower()}", f"env.et={str(et).lower()}"]
+        write_run(tmp_path / "sweep" / str(k), 0.5 + 0.1 * k, overrides)
     sweep = tmp_path / "sweep"
     assert len(plot.find_runs(sweep)) == 4
     assert plot.run_label(sweep / "1", sweep) == "env.rsi=true env.et=false"

@@ -341,6 +341,7 @@ def test_flat_terrain_leaves_the_env_exactly_as_without_one():
 
 def test_a_run_saved_before_terrains_resumes_on_flat_ground():
     from omegaconf import OmegaConf
+
     from mimic.config import resume_differences
     cli = compose_config()
     saved = OmegaConf.to_container(cli, resolve=True, enum_to_str=True)

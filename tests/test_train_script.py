@@ -27,7 +27,8 @@ def train(run_dir, *extra, wait=True):
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
 
 
-# ~30 s of real training subprocesses; the resume and checkpoint-corruption paths also have fast tests in test_checkpoint.py and test_run_safety.py
+# ~30 s of real training subprocesses; the resume and checkpoint-corruption paths also have fast tests in
+# test_checkpoint.py and test_run_safety.py
 @pytest.mark.slow
 def test_sigkill_resume_and_corrupt_checkpoint(tmp_path):
     run = tmp_path / "run"

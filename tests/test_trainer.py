@@ -8,8 +8,8 @@ from omegaconf import OmegaConf
 from mimic.algos.checkpoint import list_checkpoints, load_checkpoint, save_checkpoint
 from mimic.algos.logger import read_metrics
 from mimic.algos.trainer import TIME_METRICS, Trainer
-from tests.test_ppo import toy_cfg
 from mimic.envs.toy_env import make_toy_env
+from tests.test_ppo import toy_cfg
 
 
 def test_trainer_leaves_the_callers_config_unchanged(tmp_path):

@@ -88,7 +88,8 @@ def serve(target: str):
     """scripts/view.py serving ``target`` (run= or policy=) on a free port: its URL, then Ctrl-C."""
     port = free_port()
     process = subprocess.Popen([sys.executable, str(SCRIPT), target, f"port={port}"], cwd=PROJECT_ROOT,
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # as a terminal's
     output, started = [], threading.Event()
 
     def read():
