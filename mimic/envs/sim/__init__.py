@@ -23,7 +23,18 @@ Conventions at this boundary (checked in tests/test_sim.py): quaternions xyzw; f
 a ball PD target is the child-frame-in-parent-frame quaternion, a hinge target its angle.
 """
 
-from mimic.envs.sim.native_log import NATIVE_LOG, init_warp
-from mimic.envs.sim.simulator import Simulator
+import warp as wp
+
+# Nothing differentiates through the simulation, yet Warp compiles every kernel's backward (adjoint) pass unless
+# told otherwise, and each module takes the setting when it is created: when the Python module defining its kernels
+# is imported, which Newton and MuJoCo-Warp do lazily, some at the first step. So it is off for the process from
+# here on: Warp's first compile on a cold kernel cache takes about half as long (tests/test_ball.py on a 2-core CPU:
+# 83 s with adjoints, 48 s without); the forward code, and so every result, is the same. Code of one's own that needs
+# Warp's autodiff sets ``warp.config.enable_backward = True`` after importing mimic (mimic's kernels then compile
+# as before).
+wp.config.enable_backward = False
+
+from mimic.envs.sim.native_log import NATIVE_LOG, init_warp  # noqa: E402
+from mimic.envs.sim.simulator import Simulator  # noqa: E402
 
 __all__ = ["Simulator", "NATIVE_LOG", "init_warp"]
