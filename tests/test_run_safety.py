@@ -45,6 +45,7 @@ from mimic.cli import one_line_errors, remove_empty_run_dir
 from mimic.config import RESUME_SAFE_KEYS, config_for_resume, register_configs, validate_config
 from mimic.envs.toy_env import ToyTrackingEnv, make_toy_env
 from mimic.errors import Aborted, BudgetReached, ConfigError, NonFiniteError
+from tests.subprocesses import sigint_as_from_a_terminal
 from tests.test_ppo import press_ctrl_c_after, small_cfg, toy_cfg
 
 register_configs()  # these tests call Hydra's compose themselves
@@ -447,14 +448,8 @@ def run_train(cwd, *args, toy=False, wait=True, **env):
     cmd = [sys.executable, str(script), *args]
     if wait:
         return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=300, env=env)
-    # Ctrl-C as a terminal delivers it: a suite started in the background (``pytest &``, nohup, some CI runners)
-    # hands its children SIGINT ignored, and Python then installs no KeyboardInterrupt handler in them.
     return subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                            preexec_fn=_default_sigint)
-
-
-def _default_sigint():
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
+                            preexec_fn=sigint_as_from_a_terminal)
 
 
 def test_cli_user_errors_are_one_line_and_leave_no_run_directory(tmp_path):

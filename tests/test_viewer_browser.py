@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from mimic import PROJECT_ROOT
+from tests.subprocesses import sigint_as_from_a_terminal
 from tests.tiny_run import write_run
 
 pytestmark = pytest.mark.slow
@@ -89,7 +90,7 @@ def serve(target: str):
     port = free_port()
     process = subprocess.Popen([sys.executable, str(SCRIPT), target, f"port={port}"], cwd=PROJECT_ROOT,
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # as a terminal's
+                               preexec_fn=sigint_as_from_a_terminal)
     output, started = [], threading.Event()
 
     def read():

@@ -28,10 +28,10 @@ import warp as wp
 # Nothing differentiates through the simulation, yet Warp compiles every kernel's backward (adjoint) pass unless
 # told otherwise, and each module takes the setting when it is created: when the Python module defining its kernels
 # is imported, which Newton and MuJoCo-Warp do lazily, some at the first step. So it is off for the process from
-# here on: Warp's first compile on a cold kernel cache takes about half as long (tests/test_ball.py on a 2-core CPU:
-# 83 s with adjoints, 48 s without); the forward code, and so every result, is the same. Code of one's own that needs
-# Warp's autodiff sets ``warp.config.enable_backward = True`` after importing mimic (mimic's kernels then compile
-# as before).
+# here on: Warp's first compile on a cold kernel cache takes about a third less (tests/test_ball.py on a 2-core CPU:
+# 80-83 s with adjoints, 58.5 s without); the forward code, and so every result, is the same. Code of one's own
+# that needs Warp's autodiff sets ``warp.config.enable_backward = True`` after importing mimic (mimic's kernels
+# then compile as before).
 wp.config.enable_backward = False
 
 from mimic.envs.sim.native_log import NATIVE_LOG, init_warp  # noqa: E402
