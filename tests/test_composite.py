@@ -1,8 +1,7 @@
 """Composite policy (DeepMimic sec. 8): Boltzmann weights and action selection against hand-computed numbers, the
-experts'
-clocks, each expert's observation exactly as its own training env builds it, a push, and a composite of two tiny
-freshly saved runs (walk, getup) built from a conf/composite-style yaml, stepped, replayed and refused when its
-experts do not fit together."""
+experts' clocks, each expert's observation exactly as its own training env builds it, a push, and a composite of
+two tiny freshly saved runs (walk, getup) built from a conf/composite-style yaml, stepped, replayed and refused when
+its experts do not fit together."""
 
 import copy
 import math

@@ -20,8 +20,8 @@ def local_env(tmp_path, **extra):
 
 def test_a_watch_returns_inside_its_time_and_leaves_a_snapshot(tmp_path):
     """A watch given W seconds (here 27: it keeps 25 s for the call's transfers) must return inside W, even while the
-    runs go on (a call of W plus the transfers
-    must not overrun its limit), and leave the runs' metrics so far in $OUT/snapshot.tar.gz."""
+    runs go on (a call of W plus the transfers must not overrun its limit), and leave the runs' metrics so far in
+    $OUT/snapshot.tar.gz."""
     runs = tmp_path / "runs"
     (runs / "walk").mkdir(parents=True)
     (runs / "walk" / "metrics.csv").write_text("iteration,samples\n1,100\n")

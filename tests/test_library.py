@@ -1,7 +1,6 @@
 """MotionLibrary: exact frames, slerp between frames, body poses that are FK of the sampled joints, velocities that
 are the derivatives of the sampled poses, cycles, clamping, phase."""
 
-
 import numpy as np
 import pytest
 import torch

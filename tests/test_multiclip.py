@@ -1,7 +1,6 @@
 """Multi-clip reward (DeepMimic sec. 8): r_I = max over the skill's clips at one phase, against hand-computed numbers;
-the
-same-phase times; RSI over every clip; the env's step reward, terms and clip-share metrics; the switch back to one
-sampled clip per episode."""
+the same-phase times; RSI over every clip; the env's step reward, terms and clip-share metrics; the switch back to
+one sampled clip per episode."""
 
 import math
 

@@ -1,6 +1,5 @@
 """Skill selector (DeepMimic sec. 8): the one-hot goal, switches at the configured times (and by the user), the env's
-clip
-following the request (phase 0 or the matching phase), the reward imitating the requested clip, a non-looping
+clip following the request (phase 0 or the matching phase), the reward imitating the requested clip, a non-looping
 clip restarting instead of ending the episode, and the configs it refuses."""
 
 import pytest
